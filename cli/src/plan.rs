@@ -348,10 +348,13 @@ pub fn variant_params(v: Variant) -> (GdiParams, PolicyParams, PushParams) {
             k_policy: KPolicy::Fixed(10),
             ..dispick::grasp_optim_params()
         },
-        Variant::GraspOptimAdaptive | Variant::DisperseGrasp => dispick::grasp_optim_params(),
+        Variant::GraspOptimAdaptive | Variant::DisperseGrasp | Variant::DisperseGraspPlus => {
+            dispick::grasp_optim_params()
+        }
     };
     let policy = match v {
         Variant::DisperseGrasp => PolicyParams::default(),
+        Variant::DisperseGraspPlus => PolicyParams::improved(),
         _ => PolicyParams::grasp_only(),
     };
     (gdi, policy, PushParams::default())
@@ -411,11 +414,11 @@ pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliRe
         .map_err(|e| CliError::file(path, format!("not TOML: {}", e.message())))?;
     if let Some(k) = doc
         .keys()
-        .find(|k| !["gdi", "policy", "push"].contains(&k.as_str()))
+        .find(|k| !["gdi", "policy", "push", "singulate"].contains(&k.as_str()))
     {
         return Err(CliError::file(
             path,
-            format!("unknown table [{k}] (expected [gdi], [policy], [push])"),
+            format!("unknown table [{k}] (expected [gdi], [policy], [push], [singulate])"),
         ));
     }
     let (gdi0, policy0, push0) = variant_params(variant);
@@ -424,6 +427,12 @@ pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliRe
     let policy: PolicyParams =
         override_params(&policy0, doc.get("policy"), "policy").map_err(bad)?;
     let push: PushParams = override_params(&push0, doc.get("push"), "push").map_err(bad)?;
+    let singulate: dispick::push::SingulateParams = override_params(
+        &dispick::push::SingulateParams::default(),
+        doc.get("singulate"),
+        "singulate",
+    )
+    .map_err(bad)?;
     let planner = GdiPlanner::new(gdi).map_err(|e| CliError::file(path, format!("[gdi]: {e}")))?;
     let pusher =
         FreestPointPush::new(push).map_err(|e| CliError::file(path, format!("[push]: {e}")))?;
@@ -437,6 +446,10 @@ pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliRe
             b.estimator(dispick::kestimate::KEstimator::naive(10))
         }
         Variant::GraspOptimAdaptive | Variant::DisperseGrasp => b,
+        Variant::DisperseGraspPlus => b.push_planner(
+            dispick::push::SingulatingPush::new(singulate)
+                .map_err(|e| CliError::file(path, format!("[singulate]: {e}")))?,
+        ),
     };
     b.build()
         .map_err(|e| CliError::file(path, format!("[policy]: {e}")))

@@ -46,4 +46,4 @@ mod policy;
 pub use picker::{
     DecisionTrace, Picker, PickerBuilder, StageTimings, Variant, grasp_optim_params, mix_seed,
 };
-pub use policy::{Choice, PolicyParams, Reason, choose};
+pub use policy::{Choice, PolicyParams, Reason, RuleInput, choose, choose_with};

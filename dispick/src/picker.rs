@@ -1,6 +1,6 @@
 //! `Picker`: the components plus the decision rule, and the paper's four variants.
 
-use crate::policy::{Choice, PolicyParams, Reason, choose};
+use crate::policy::{Choice, PolicyParams, Reason, RuleInput, choose_with};
 use dispick_core::{
     ClutterMap, ClutterModel, Decision, Error, GraspCandidate, GraspPlanner, ObjectCountEstimator,
     Outcome, Pixel, PlanContext, Policy, PushPlanner, Result, RgbdFrame, SceneObservation,
@@ -43,6 +43,8 @@ pub struct DecisionTrace {
     pub chosen: Option<usize>,
     /// Consecutive failed grasps when the decision was made.
     pub consecutive_failures: usize,
+    /// Candidates ranked last because they repeat a grasp that just failed (`avoid_repeats`).
+    pub repeats_demoted: usize,
     /// Stage timings.
     pub timing: StageTimings,
     /// The clutter map (for overlays).
@@ -62,11 +64,25 @@ pub enum Variant {
     GraspOptimAdaptive,
     /// GraspOptimAdaptive plus the clutter rule and push-to-move: the paper's method.
     DisperseGrasp,
+    /// Disperse+Grasp with the project's improved rule and push (not in the paper): a grasp
+    /// that just failed on an unchanged scene is not tried again (push instead), at most two
+    /// consecutive pushes that move nothing, and a singulating push
+    /// ([`dispick_push::SingulatingPush`]) instead of the push toward the freest point.
+    DisperseGraspPlus,
 }
 
 impl Variant {
-    /// All four, in the paper's order.
-    pub const ALL: [Variant; 4] = [
+    /// All five: the paper's four in its order, then the improved Disperse+Grasp.
+    pub const ALL: [Variant; 5] = [
+        Variant::Baseline,
+        Variant::GraspOptim,
+        Variant::GraspOptimAdaptive,
+        Variant::DisperseGrasp,
+        Variant::DisperseGraspPlus,
+    ];
+
+    /// The paper's four (Table I).
+    pub const PAPER: [Variant; 4] = [
         Variant::Baseline,
         Variant::GraspOptim,
         Variant::GraspOptimAdaptive,
@@ -80,6 +96,7 @@ impl Variant {
             Variant::GraspOptim => "grasp-optim",
             Variant::GraspOptimAdaptive => "grasp-optim-adaptive",
             Variant::DisperseGrasp => "disperse-grasp",
+            Variant::DisperseGraspPlus => "disperse-grasp-plus",
         }
     }
 
@@ -108,7 +125,27 @@ pub struct Picker {
     step: u64,
     consecutive_failures: usize,
     true_count: Option<usize>,
+    /// The grasp of the last decision, until its outcome is reported.
+    pending_grasp: Option<GraspCandidate>,
+    /// Recent failed grasps (centre, camera-frame point, surface depth, decisions left).
+    failed: Vec<FailedGrasp>,
+    /// Consecutive pushes that moved nothing.
+    idle_pushes: usize,
 }
+
+/// A grasp that failed, remembered while the scene around it does not change.
+#[derive(Clone, Debug)]
+struct FailedGrasp {
+    center: Pixel,
+    point: dispick_core::Point3<f64>,
+    depth_m: f64,
+    ttl: u32,
+}
+
+/// Failed grasps are forgotten after this many decisions.
+const FAILED_TTL: u32 = 6;
+/// The scene counts as changed at a failed grasp when its centre depth moved more than this.
+const CHANGED_DEPTH_M: f64 = 0.01;
 
 impl std::fmt::Debug for Picker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -205,19 +242,25 @@ impl PickerBuilder {
             step: 0,
             consecutive_failures: 0,
             true_count: None,
+            pending_grasp: None,
+            failed: Vec::new(),
+            idle_pushes: 0,
         })
     }
 }
 
-/// The GDI parameters of the optimised variants: the planner's defaults with the LCT and HCT
-/// chosen by the simulator sweep (the paper's Fig. 7): LCT = 0.045 m, HCT = 0.01 m had the best
-/// grasp success (52.5 %, 95 % CI [37.5, 67.1], 40 attempts per cell) of the 4 x 5 grid
-/// `dispick experiment gdi-sweep --trials 40 --seed 100` (docs/EXPERIMENTS.md). The sweep is
-/// noisy at that size and its best LCT is the grid's largest: treat the choice as provisional.
+/// The GDI parameters of the optimised variants (Grasp-optim, Grasp-optim-adaptive and both
+/// Disperse+Grasp variants): the gripper-consistent collision screen
+/// ([`dispick_grasp::Screen::Fitted`]) — the opening fitted to the object at fingertip height,
+/// the finger footprints and the palm checked at the depth the fingertips reach — and an object
+/// mask 5 mm above the support (10 mm hid the 8–10 mm scissors). The paper's LCT/HCT pair only
+/// matters for [`dispick_grasp::Screen::Paper`] (the Baseline and the Fig. 7 sweep). Measured
+/// in docs/EXPERIMENTS.md ("Grasp success in clutter").
 pub fn grasp_optim_params() -> dispick_grasp::GdiParams {
     dispick_grasp::GdiParams {
         lct: dispick_grasp::Lct::Metres(0.045),
-        hct_m: 0.01,
+        hct_m: 0.005,
+        screen: dispick_grasp::Screen::Fitted(dispick_grasp::FittedScreen::default()),
         ..dispick_grasp::GdiParams::default()
     }
 }
@@ -271,6 +314,11 @@ impl Picker {
             Variant::DisperseGrasp => b
                 .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
                 .build(),
+            Variant::DisperseGraspPlus => b
+                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
+                .push_planner(dispick_push::SingulatingPush::new(Default::default())?)
+                .policy(PolicyParams::improved())
+                .build(),
         }
     }
 
@@ -294,6 +342,44 @@ impl Picker {
     pub fn reset(&mut self) {
         self.consecutive_failures = 0;
         self.step = 0;
+        self.pending_grasp = None;
+        self.failed.clear();
+        self.idle_pushes = 0;
+    }
+
+    /// Forgets failed grasps whose surroundings changed or that are old; ranks candidates that
+    /// repeat a remembered one last (stable). Returns how many were moved and how many of the
+    /// leading candidates are repeats.
+    fn demote_repeats(
+        &mut self,
+        frame: &RgbdFrame,
+        candidates: &mut Vec<GraspCandidate>,
+    ) -> (usize, usize) {
+        let depth = frame.depth();
+        self.failed.retain_mut(|f| {
+            f.ttl = f.ttl.saturating_sub(1);
+            let now = f
+                .center
+                .to_index(frame.width(), frame.height())
+                .and_then(|(u, v)| depth.median_around(u, v, 1));
+            f.ttl > 0 && now.is_some_and(|z| (z as f64 - f.depth_m).abs() <= CHANGED_DEPTH_M)
+        });
+        if !self.params.avoid_repeats || self.failed.is_empty() {
+            return (0, 0);
+        }
+        let r = self.params.repeat_radius_m;
+        let is_repeat = |c: &GraspCandidate| {
+            self.failed
+                .iter()
+                .any(|f| (c.point_camera_m - f.point).norm() <= r)
+        };
+        let (fresh, repeats): (Vec<GraspCandidate>, Vec<GraspCandidate>) =
+            candidates.drain(..).partition(|c| !is_repeat(c));
+        let leading = if fresh.is_empty() { repeats.len() } else { 0 };
+        let moved = repeats.len();
+        candidates.extend(fresh);
+        candidates.extend(repeats);
+        (moved, leading)
     }
 
     /// Decides on `frame` and returns the decision with its trace.
@@ -326,11 +412,12 @@ impl Picker {
             true_count: self.true_count,
         };
         let k = self.estimator.estimate(&obs).max(1);
-        let candidates = if area_fraction > 0.0 {
+        let mut candidates = if area_fraction > 0.0 {
             self.grasp.plan(frame, &PlanContext { k, seed })?
         } else {
             Vec::new()
         };
+        let (repeats_demoted, leading_repeats) = self.demote_repeats(frame, &mut candidates);
         timing.grasp_ms = ms(t);
 
         let n_local = self.params.top_n.min(candidates.len());
@@ -342,17 +429,27 @@ impl Picker {
             None => Vec::new(),
         };
 
-        let (choice, reason) = choose(
+        let gdi: Vec<f64> = candidates[..n_local].iter().map(|c| c.gdi).collect();
+        let (choice, reason) = choose_with(
             &self.params,
-            area_fraction > 0.0,
-            candidates.len(),
-            global.unwrap_or(f64::INFINITY),
-            &local_clutter,
-            self.consecutive_failures,
+            &RuleInput {
+                has_objects: area_fraction > 0.0,
+                n_candidates: candidates.len(),
+                global: global.unwrap_or(f64::INFINITY),
+                local: &local_clutter,
+                gdi: &gdi,
+                leading_repeats,
+                consecutive_failures: self.consecutive_failures,
+                idle_pushes: self.idle_pushes,
+            },
         );
+        self.pending_grasp = None;
         let (decision, chosen) = match choice {
             Choice::Done => (Decision::Done, None),
-            Choice::Grasp(i) => (Decision::Grasp(candidates[i].clone()), Some(i)),
+            Choice::Grasp(i) => {
+                self.pending_grasp = Some(candidates[i].clone());
+                (Decision::Grasp(candidates[i].clone()), Some(i))
+            }
             Choice::Push(from) => {
                 let t = Instant::now();
                 let origin = match from {
@@ -375,6 +472,7 @@ impl Picker {
             candidates,
             chosen,
             consecutive_failures: self.consecutive_failures,
+            repeats_demoted,
             timing,
             clutter_map,
         };
@@ -427,9 +525,27 @@ impl Policy for Picker {
 
     fn report(&mut self, outcome: &Outcome) {
         match outcome {
-            Outcome::GraspFailed => self.consecutive_failures += 1,
-            Outcome::Grasped { .. } | Outcome::Pushed { .. } => self.consecutive_failures = 0,
-            Outcome::PushFailed => {}
+            Outcome::GraspFailed => {
+                self.consecutive_failures += 1;
+                if let Some(c) = self.pending_grasp.take() {
+                    self.failed.push(FailedGrasp {
+                        center: c.center,
+                        point: c.point_camera_m,
+                        depth_m: c.depth_m,
+                        ttl: FAILED_TTL,
+                    });
+                }
+            }
+            Outcome::Grasped { .. } => {
+                self.consecutive_failures = 0;
+                self.idle_pushes = 0;
+            }
+            Outcome::Pushed { moved } => {
+                self.consecutive_failures = 0;
+                self.idle_pushes = if *moved { 0 } else { self.idle_pushes + 1 };
+            }
+            Outcome::PushFailed => self.idle_pushes += 1,
         }
+        self.pending_grasp = None;
     }
 }

@@ -24,6 +24,20 @@ pub struct PolicyParams {
     pub max_consecutive_failures: usize,
     /// Use the clutter rule and pushing at all (false = grasp-only variants).
     pub disperse: bool,
+    /// Learn from a failed grasp: candidates within `repeat_radius_m` of a grasp that failed on
+    /// a scene that has not changed there since (the depth at its centre moved less than 1 cm)
+    /// go to the end of the ranking, and when every one of the top N is such a repeat the rule
+    /// pushes (Disperse+Grasp) instead of trying the same grasp again. Off in the paper's rule.
+    pub avoid_repeats: bool,
+    /// Radius of "the same grasp", metres (camera frame).
+    pub repeat_radius_m: f64,
+    /// After this many consecutive pushes that moved nothing, grasp the best candidate instead
+    /// of pushing again (0 = no cap, the paper's rule).
+    pub max_idle_pushes: usize,
+    /// With the clutter rule: a top-N candidate also counts as locally clear when its GDI (the
+    /// free share of the finger footprints) is at least this, whatever its colour clutter
+    /// (`None` = colour clutter only, the paper's rule).
+    pub clear_gdi: Option<f64>,
 }
 
 impl Default for PolicyParams {
@@ -34,11 +48,26 @@ impl Default for PolicyParams {
             top_n: 3,
             max_consecutive_failures: 3,
             disperse: true,
+            avoid_repeats: false,
+            repeat_radius_m: 0.025,
+            max_idle_pushes: 0,
+            clear_gdi: None,
         }
     }
 }
 
 impl PolicyParams {
+    /// The improved rule of [`crate::Variant::DisperseGraspPlus`]: the paper's thresholds, plus
+    /// no repeat of a grasp that just failed on an unchanged scene and at most two consecutive
+    /// pushes that move nothing.
+    pub fn improved() -> Self {
+        PolicyParams {
+            avoid_repeats: true,
+            max_idle_pushes: 2,
+            ..Default::default()
+        }
+    }
+
     /// Parameters of the grasp-only variants (never push).
     pub fn grasp_only() -> Self {
         PolicyParams {
@@ -57,6 +86,14 @@ impl PolicyParams {
         }
         if self.max_consecutive_failures == 0 {
             return Err("max_consecutive_failures must be at least 1".into());
+        }
+        if !(self.repeat_radius_m.is_finite() && self.repeat_radius_m >= 0.0) {
+            return Err("repeat_radius_m must be finite and non-negative".into());
+        }
+        if let Some(g) = self.clear_gdi
+            && !(g.is_finite() && (0.0..=100.0).contains(&g))
+        {
+            return Err("clear_gdi must be a percentage in [0, 100]".into());
         }
         Ok(())
     }
@@ -82,6 +119,10 @@ pub enum Reason {
     NoCandidate,
     /// Objects but no candidate and pushing is disabled: nothing to do.
     NoCandidateNoPush,
+    /// Every top candidate repeats a grasp that just failed on the unchanged scene: push.
+    RepeatsOnly,
+    /// The last pushes moved nothing: grasp the best candidate rather than push again.
+    IdlePushes,
 }
 
 /// What the rule decided.
@@ -95,8 +136,31 @@ pub enum Choice {
     Done,
 }
 
-/// The paper's rule. `local` holds the local clutter of the first `min(top_n, candidates)`
-/// candidates, in ranking order; `local` is only read when the clutter rule is on.
+/// What the rule sees of a decision besides the parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RuleInput<'a> {
+    /// Object pixels present.
+    pub has_objects: bool,
+    /// Number of ranked candidates.
+    pub n_candidates: usize,
+    /// Global clutter score (∞ when unknown).
+    pub global: f64,
+    /// Local clutter of the first `min(top_n, candidates)` candidates, ranking order.
+    pub local: &'a [f64],
+    /// GDI of the same candidates (read only with `clear_gdi`).
+    pub gdi: &'a [f64],
+    /// How many of the leading candidates repeat a grasp that just failed (with
+    /// `avoid_repeats` they are ranked last, so they lead only when every candidate is one).
+    pub leading_repeats: usize,
+    /// Consecutive failed grasps.
+    pub consecutive_failures: usize,
+    /// Consecutive pushes that moved nothing.
+    pub idle_pushes: usize,
+}
+
+/// The paper's rule, with the optional refinements of [`PolicyParams`] (all off by default).
+/// `local` holds the local clutter of the first `min(top_n, candidates)` candidates, in ranking
+/// order; `local` is only read when the clutter rule is on.
 pub fn choose(
     p: &PolicyParams,
     has_objects: bool,
@@ -105,10 +169,28 @@ pub fn choose(
     local: &[f64],
     consecutive_failures: usize,
 ) -> (Choice, Reason) {
-    if !has_objects {
+    choose_with(
+        p,
+        &RuleInput {
+            has_objects,
+            n_candidates,
+            global,
+            local,
+            gdi: &[],
+            leading_repeats: 0,
+            consecutive_failures,
+            idle_pushes: 0,
+        },
+    )
+}
+
+/// [`choose`] with everything the refinements need.
+pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
+    if !x.has_objects {
         return (Choice::Done, Reason::Empty);
     }
-    if n_candidates == 0 {
+    let idle = p.max_idle_pushes > 0 && x.idle_pushes >= p.max_idle_pushes;
+    if x.n_candidates == 0 {
         return if p.disperse {
             (Choice::Push(None), Reason::NoCandidate)
         } else {
@@ -118,17 +200,29 @@ pub fn choose(
     if !p.disperse {
         return (Choice::Grasp(0), Reason::GraspOnly);
     }
-    if consecutive_failures >= p.max_consecutive_failures {
+    if idle {
+        return (Choice::Grasp(0), Reason::IdlePushes);
+    }
+    if x.consecutive_failures >= p.max_consecutive_failures {
         return (Choice::Push(Some(0)), Reason::RepeatedFailures);
     }
-    if global < p.t_global {
+    let n = p.top_n.min(x.n_candidates);
+    if p.avoid_repeats && x.leading_repeats >= n {
+        return (Choice::Push(Some(0)), Reason::RepeatsOnly);
+    }
+    if x.global < p.t_global {
         return (Choice::Grasp(0), Reason::SparseScene);
     }
-    let n = p.top_n.min(n_candidates).min(local.len());
+    let n = n.min(x.local.len());
     let mut best: Option<(usize, f64)> = None;
-    for (i, &l) in local.iter().enumerate().take(n) {
-        if l < p.t_local && best.is_none_or(|(_, b)| l < b) {
-            best = Some((i, l));
+    for (i, &l) in x.local.iter().enumerate().take(n) {
+        let clear_by_depth = p
+            .clear_gdi
+            .is_some_and(|g| x.gdi.get(i).is_some_and(|&v| v >= g));
+        // A candidate clear by depth ranks before colour-clear ones (its key is −1).
+        let key = if clear_by_depth { -1.0 } else { l };
+        if (l < p.t_local || clear_by_depth) && best.is_none_or(|(_, b)| key < b) {
+            best = Some((i, key));
         }
     }
     match best {

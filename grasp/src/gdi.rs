@@ -29,8 +29,13 @@ pub(crate) struct RectScore {
     pub gdi_plus: f64,
     /// Shift of the centre along the closing axis by the refinement, pixels.
     pub shift_px: f64,
+    /// Shift of the centre across the closing axis (along the plates), pixels.
+    pub shift_perp_px: f64,
     /// Opening after the refinement, pixels.
     pub opening_px: f64,
+    /// Opening in metres when the screen computes it (the fitted screen); else derived from
+    /// `opening_px` at the support depth.
+    pub opening_m: Option<f64>,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -41,6 +46,7 @@ const ROUND_OFFSET: f64 = (1u64 << 24) as f64 + 0.5;
 pub(crate) struct RectScratch {
     free: Vec<u8>,
     clean: Vec<u8>,
+    palm: Vec<u8>,
     integral: Vec<u32>,
 }
 
@@ -107,39 +113,17 @@ pub(crate) fn score_rect(
         }
     }
 
-    // Median (majority) filter of the binary map over a clipped (2r+1)² window; exact ties keep
-    // the cell's own value.
+    majority_filter(
+        &s.free,
+        len,
+        wid,
+        median_radius,
+        &mut s.integral,
+        &mut s.clean,
+    );
     let grid: &[u8] = if median_radius == 0 {
         &s.free
     } else {
-        let iw = wid + 1;
-        s.integral.clear();
-        s.integral.resize((len + 1) * iw, 0);
-        for i in 0..len {
-            let mut run = 0u32;
-            for j in 0..wid {
-                run += s.free[i * wid + j] as u32;
-                s.integral[(i + 1) * iw + j + 1] = s.integral[i * iw + j + 1] + run;
-            }
-        }
-        s.clean.clear();
-        s.clean.resize(n, 0);
-        let r = median_radius as usize;
-        for i in 0..len {
-            let (i0, i1) = (i.saturating_sub(r), (i + r + 1).min(len));
-            for j in 0..wid {
-                let (j0, j1) = (j.saturating_sub(r), (j + r + 1).min(wid));
-                let cnt = s.integral[i1 * iw + j1] + s.integral[i0 * iw + j0]
-                    - s.integral[i0 * iw + j1]
-                    - s.integral[i1 * iw + j0];
-                let tot = ((i1 - i0) * (j1 - j0)) as u32;
-                s.clean[i * wid + j] = match (2 * cnt).cmp(&tot) {
-                    std::cmp::Ordering::Greater => 1,
-                    std::cmp::Ordering::Less => 0,
-                    std::cmp::Ordering::Equal => s.free[i * wid + j],
-                };
-            }
-        }
         &s.clean
     };
 
@@ -190,8 +174,274 @@ pub(crate) fn score_rect(
         gdi,
         gdi_plus,
         shift_px,
+        shift_perp_px: 0.0,
         opening_px,
+        opening_m: None,
     })
+}
+
+/// Median (majority) filter of a `len x wid` binary map over a clipped (2r+1)² window into
+/// `clean`; exact ties keep the cell's own value. Does nothing when `r == 0`.
+fn majority_filter(
+    free: &[u8],
+    len: usize,
+    wid: usize,
+    r: u32,
+    integral: &mut Vec<u32>,
+    clean: &mut Vec<u8>,
+) {
+    if r == 0 {
+        return;
+    }
+    let iw = wid + 1;
+    integral.clear();
+    integral.resize((len + 1) * iw, 0);
+    for i in 0..len {
+        let mut run = 0u32;
+        for j in 0..wid {
+            run += free[i * wid + j] as u32;
+            integral[(i + 1) * iw + j + 1] = integral[i * iw + j + 1] + run;
+        }
+    }
+    clean.clear();
+    clean.resize(len * wid, 0);
+    let r = r as usize;
+    for i in 0..len {
+        let (i0, i1) = (i.saturating_sub(r), (i + r + 1).min(len));
+        for j in 0..wid {
+            let (j0, j1) = (j.saturating_sub(r), (j + r + 1).min(wid));
+            let cnt = integral[i1 * iw + j1] + integral[i0 * iw + j0]
+                - integral[i0 * iw + j1]
+                - integral[i1 * iw + j0];
+            let tot = ((i1 - i0) * (j1 - j0)) as u32;
+            clean[i * wid + j] = match (2 * cnt).cmp(&tot) {
+                std::cmp::Ordering::Greater => 1,
+                std::cmp::Ordering::Less => 0,
+                std::cmp::Ordering::Equal => free[i * wid + j],
+            };
+        }
+    }
+}
+
+/// Geometry of the fitted screen in pixels at the centre's depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FittedGeometry {
+    /// Cells sampled on each side of the centre along the closing axis.
+    pub half_len: usize,
+    /// Cells sampled on each side of the centre across (plate half width plus the side band).
+    pub half_wid: usize,
+    /// Plate half width, pixels (the span test looks at these columns).
+    pub plate_half_px: f64,
+    /// Largest half opening, pixels.
+    pub max_half_px: f64,
+    /// Object-to-plate clearance, pixels.
+    pub clearance_px: f64,
+    /// Footprint length along the axis (plate thickness plus the extra), pixels.
+    pub footprint_px: f64,
+    /// Palm half length along the axis, pixels.
+    pub palm_half_px: f64,
+    /// GDI+ strip half-width, pixels.
+    pub strip_px: f64,
+    /// Metres per pixel at the centre's depth.
+    pub m_per_px: f64,
+    /// Largest share of the palm footprint allowed above the palm.
+    pub max_palm_hit: f64,
+    /// How far along the plates the centre may look for the object's ends, pixels (0: no
+    /// centring along the plates).
+    pub perp_search_px: usize,
+}
+
+/// Scores a rectangle with the fitted screen. `z_tip` is the depth (camera-z) the fingertips
+/// reach, `z_palm` the depth of the palm's underside when they do. Returns `None` when the
+/// object does not fit the opening, the centre is not on anything above fingertip level, or the
+/// palm would hit a surface.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn score_fitted(
+    depth: &DepthImage,
+    cu: f64,
+    cv: f64,
+    angle: f64,
+    z_tip: f32,
+    z_palm: f32,
+    g: &FittedGeometry,
+    median_radius: u32,
+    s: &mut RectScratch,
+) -> Option<RectScore> {
+    let len = 2 * g.half_len + 1;
+    let wid = 2 * g.half_wid + 1;
+    let n = len * wid;
+    let (w, h) = (depth.width() as i64, depth.height() as i64);
+    let data = depth.data();
+    let (sn, cs) = angle.sin_cos();
+    // Centre the plates on the object along their own direction too (toward the middle of
+    // its extent, near the centre of mass: less torque and no squeeze-out on round objects).
+    let perp = perpendicular_centre(depth, cu, cv, (-sn, cs), z_tip, g.perp_search_px);
+    let (cu, cv) = (cu - perp * sn, cv + perp * cs);
+    // free: surface below fingertip level (NaN and outside the image are not free);
+    // palm: a known surface above the palm's underside.
+    s.free.clear();
+    s.free.resize(n, 0);
+    s.palm.clear();
+    s.palm.resize(n, 0);
+    for i in 0..len {
+        let a = i as f64 - g.half_len as f64;
+        let (ru, rv) = (cu + a * cs, cv + a * sn);
+        for j in 0..wid {
+            let b = j as f64 - g.half_wid as f64;
+            let u = (ru - b * sn + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+            let v = (rv + b * cs + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+            if u >= 0 && v >= 0 && u < w && v < h {
+                let d = data[(v * w + u) as usize];
+                s.free[i * wid + j] = (d > z_tip) as u8;
+                s.palm[i * wid + j] = (d < z_palm) as u8;
+            }
+        }
+    }
+    majority_filter(
+        &s.free,
+        len,
+        wid,
+        median_radius,
+        &mut s.integral,
+        &mut s.clean,
+    );
+    let grid: &[u8] = if median_radius == 0 {
+        &s.free
+    } else {
+        &s.clean
+    };
+
+    // The object's run along the axis: rows where anything across the plate width is above
+    // fingertip level, grown from the centre row.
+    let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
+    let j_hi = ((g.half_wid as f64 + g.plate_half_px).round() as usize).min(wid - 1);
+    let blocked = |i: usize| grid[i * wid + j_lo..=i * wid + j_hi].contains(&0);
+    let ic = g.half_len;
+    if !blocked(ic) {
+        return None;
+    }
+    let mut lo = ic;
+    while lo > 0 && blocked(lo - 1) {
+        lo -= 1;
+    }
+    let mut hi = ic;
+    while hi + 1 < len && blocked(hi + 1) {
+        hi += 1;
+    }
+    // Half the run, in pixels, from the middle of the first to the middle of the last cell
+    // plus half a cell on each side.
+    let half_run = 0.5 * (hi - lo + 1) as f64;
+    let half_open = half_run + g.clearance_px;
+    if half_open > g.max_half_px || lo == 0 || hi + 1 == len {
+        return None;
+    }
+    let mid = 0.5 * (lo + hi) as f64; // row index of the new centre
+
+    // Finger footprints: [mid ± half_open, mid ± (half_open + footprint)], every column.
+    let row_of = |x: f64| x.round() as i64;
+    let (mut cells, mut free) = (0u32, 0u32);
+    for side in [-1.0f64, 1.0] {
+        let r0 = row_of(mid + side * half_open);
+        let r1 = row_of(mid + side * (half_open + g.footprint_px));
+        let (a, b) = (r0.min(r1), r0.max(r1));
+        for i in a..=b {
+            cells += wid as u32;
+            if (0..len as i64).contains(&i) {
+                let i = i as usize;
+                free += grid[i * wid..(i + 1) * wid]
+                    .iter()
+                    .map(|&c| c as u32)
+                    .sum::<u32>();
+            }
+        }
+    }
+    if cells == 0 {
+        return None;
+    }
+    let gdi = 100.0 * free as f64 / cells as f64;
+
+    // The palm, over the plate width, clipped to the sampled rows.
+    let p0 = row_of(mid - g.palm_half_px).max(0) as usize;
+    let p1 = (row_of(mid + g.palm_half_px).max(0) as usize).min(len - 1);
+    let (mut pc, mut ph) = (0u32, 0u32);
+    for i in p0..=p1 {
+        for j in j_lo..=j_hi {
+            pc += 1;
+            ph += s.palm[i * wid + j] as u32;
+        }
+    }
+    if pc > 0 && ph as f64 > g.max_palm_hit * pc as f64 {
+        return None;
+    }
+
+    // GDI+: the share of the strip around the new centre above fingertip level.
+    let (mut st_cells, mut st_blocked) = (0u32, 0u32);
+    let s0 = row_of(mid - g.strip_px).max(0) as usize;
+    let s1 = (row_of(mid + g.strip_px).max(0) as usize).min(len - 1);
+    for i in s0..=s1 {
+        st_cells += wid as u32;
+        st_blocked += grid[i * wid..(i + 1) * wid]
+            .iter()
+            .filter(|&&c| c == 0)
+            .count() as u32;
+    }
+    let gdi_plus = 100.0 * st_blocked as f64 / st_cells.max(1) as f64;
+    Some(RectScore {
+        gdi,
+        gdi_plus,
+        shift_px: mid - ic as f64,
+        shift_perp_px: perp,
+        opening_px: 2.0 * half_open,
+        opening_m: Some(2.0 * half_open * g.m_per_px),
+    })
+}
+
+/// A rise of more than this between neighbouring pixels (m) separates two objects.
+const RISE_M: f32 = 0.015;
+
+/// Offset (pixels along `dir`) from (cu, cv) to the middle of the object's run through it: the
+/// pixels above fingertip level, stopped by missing depth and by a rise onto another object.
+/// 0 when the run is not bounded within `search` pixels on both sides.
+fn perpendicular_centre(
+    depth: &DepthImage,
+    cu: f64,
+    cv: f64,
+    dir: (f64, f64),
+    z_tip: f32,
+    search: usize,
+) -> f64 {
+    let at = |t: i64| {
+        let u = (cu + t as f64 * dir.0 + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+        let v = (cv + t as f64 * dir.1 + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+        depth.at_i(u, v)
+    };
+    let d0 = at(0);
+    if d0.is_nan() || d0 > z_tip {
+        return 0.0;
+    }
+    let mut ends = [0i64; 2];
+    for (k, step) in [-1i64, 1].into_iter().enumerate() {
+        let (mut t, mut prev) = (0i64, d0);
+        let mut bounded = false;
+        while t.unsigned_abs() < search as u64 {
+            let d = at(t + step);
+            // Missing depth or a rise onto something else ends the run unbounded.
+            if d.is_nan() || d < prev - RISE_M {
+                break;
+            }
+            if d > z_tip {
+                bounded = true;
+                break;
+            }
+            t += step;
+            prev = d;
+        }
+        if !bounded {
+            return 0.0;
+        }
+        ends[k] = t;
+    }
+    0.5 * (ends[0] + ends[1]) as f64
 }
 
 #[cfg(test)]

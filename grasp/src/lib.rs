@@ -48,5 +48,8 @@ mod params;
 mod planner;
 
 pub use error::{GraspError, Result};
-pub use params::{AngleMode, GdiParams, GripperGeometry, KMeansBackend, KPolicy, Lct, Refinement};
+pub use params::{
+    AngleMode, FittedScreen, GdiParams, GripperGeometry, KMeansBackend, KPolicy, Lct, Refinement,
+    Screen,
+};
 pub use planner::{GdiDiagnostics, GdiPlanner, PlanScratch, RectangleScore, support_footprint};

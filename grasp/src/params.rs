@@ -14,15 +14,20 @@ pub struct GripperGeometry {
     pub finger_width_m: f64,
     /// Thickness of a finger along the closing axis, metres.
     pub finger_thickness_m: f64,
+    /// Length of the fingers below the palm, metres (the palm's height above the fingertips;
+    /// used by [`Screen::Fitted`]).
+    pub finger_length_m: f64,
 }
 
 impl Default for GripperGeometry {
-    /// A Schunk WSG-50 with the authors' long fingers: 0.15 m, 0.02 m, 0.01 m.
+    /// A Schunk WSG-50 with the authors' long fingers: 0.15 m opening, plates 0.02 m wide and
+    /// 0.01 m thick, 0.05 m long.
     fn default() -> Self {
         GripperGeometry {
             max_opening_m: 0.15,
             finger_width_m: 0.02,
             finger_thickness_m: 0.01,
+            finger_length_m: 0.05,
         }
     }
 }
@@ -74,6 +79,102 @@ pub enum Refinement {
     },
 }
 
+/// How a rectangle is screened for collisions and how wide the gripper opens.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Screen {
+    /// The paper's GDI: the rectangle spans the maximum opening, the finger landing zones are the
+    /// cells beyond LCT from the centre, a cell is free when it lies more than HCT below the
+    /// centre, and the gripper always opens fully.
+    Paper,
+    /// A screen that matches the gripper executing the grasp ([`FittedScreen`]): the opening is
+    /// fitted to the object's extent at fingertip height, and the two finger-plate footprints
+    /// (and the palm above them) are checked at that opening and at the depth the fingertips
+    /// actually reach.
+    Fitted(FittedScreen),
+}
+
+/// Parameters of [`Screen::Fitted`], metres.
+///
+/// Along the closing axis through the centre, the object's extent is the run of cells whose
+/// surface lies above fingertip level (`z_c + grasp_depth_m`, never below the support minus
+/// `table_clearance_m`). The centre slides to the middle of that run; the opening is the run
+/// plus `clearance_m` on each side. Each finger footprint — the plate thickness plus
+/// `footprint_extra_m` along the axis, the plate width plus `2 x footprint_side_m` across — must
+/// lie below fingertip level: GDI is the free share of the two footprints. The palm, a box
+/// `finger_length_m` above the fingertips spanning the maximum opening plus both plates, must
+/// clear every surface (more than `max_palm_hit` of its footprint above the palm rejects the
+/// rectangle). Missing depth is never free.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FittedScreen {
+    /// How far the fingertips go below the grasped surface (the executor's grasp depth).
+    pub grasp_depth_m: f64,
+    /// Fingertips never go lower than this above the support.
+    pub table_clearance_m: f64,
+    /// Gap between the object's edge and each plate when the gripper is opened.
+    pub clearance_m: f64,
+    /// Extra length of each footprint beyond the plate along the closing axis (the executor's
+    /// extra opening plus a safety band).
+    pub footprint_extra_m: f64,
+    /// Safety band on each side of the plate across the closing axis.
+    pub footprint_side_m: f64,
+    /// Largest share of the palm footprint allowed above the palm's lowest point.
+    pub max_palm_hit: f64,
+    /// The centre slides along the plates to the middle of the object's extent when both ends
+    /// lie within this distance (0 = off).
+    pub centre_search_m: f64,
+    /// The executor opens this much wider than commanded (dispick-sim's `opening_margin_m`):
+    /// an object is only grasped when the widened opening still fits the maximum opening.
+    pub opening_margin_m: f64,
+}
+
+impl Default for FittedScreen {
+    /// The simulator's gripper (docs/SIMULATION.md): 0.03 m grasp depth, 3 mm table clearance;
+    /// 8 mm clearance and a 10 mm footprint extension (the executor opens 5 mm wider per side);
+    /// 3 mm side band; 2 % palm tolerance for depth noise; centring along the plates within
+    /// 0.12 m.
+    fn default() -> Self {
+        FittedScreen {
+            grasp_depth_m: 0.03,
+            table_clearance_m: 0.003,
+            clearance_m: 0.008,
+            footprint_extra_m: 0.01,
+            footprint_side_m: 0.003,
+            max_palm_hit: 0.02,
+            centre_search_m: 0.12,
+            opening_margin_m: 0.01,
+        }
+    }
+}
+
+impl FittedScreen {
+    fn validate(&self) -> Result<()> {
+        for (n, v) in [
+            ("screen.grasp_depth_m", self.grasp_depth_m),
+            ("screen.table_clearance_m", self.table_clearance_m),
+            ("screen.clearance_m", self.clearance_m),
+            ("screen.footprint_extra_m", self.footprint_extra_m),
+            ("screen.footprint_side_m", self.footprint_side_m),
+            ("screen.centre_search_m", self.centre_search_m),
+            ("screen.opening_margin_m", self.opening_margin_m),
+        ] {
+            if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
+                return Err(GraspError::InvalidParameter(format!(
+                    "{n} = {v} must be finite and in [0, 0.5] m"
+                )));
+            }
+        }
+        if !(self.max_palm_hit.is_finite() && (0.0..=1.0).contains(&self.max_palm_hit)) {
+            return Err(GraspError::InvalidParameter(format!(
+                "screen.max_palm_hit = {} must be a fraction in [0, 1]",
+                self.max_palm_hit
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Which k-means implementation clusters the samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -122,8 +223,10 @@ pub struct GdiParams {
     pub kmeans_backend: KMeansBackend,
     /// Candidate closing angles.
     pub angle_mode: AngleMode,
-    /// Optional free-space refinement.
+    /// Optional free-space refinement (with [`Screen::Paper`] only).
     pub refinement: Refinement,
+    /// Collision screen and opening.
+    pub screen: Screen,
     /// Radius of the centre-depth window (the median of the valid depths of the
     /// `(2r+1) x (2r+1)` window; 1 = 3x3, 0 = the single centre pixel as the authors did).
     pub center_depth_radius: u32,
@@ -166,6 +269,7 @@ impl GdiParams {
             kmeans_backend: KMeansBackend::Native,
             angle_mode: AngleMode::Fixed6,
             refinement: Refinement::None,
+            screen: Screen::Paper,
             center_depth_radius: 1,
             free_median_radius: 2,
         }
@@ -187,6 +291,13 @@ impl GdiParams {
         pos("gripper.max_opening_m", g.max_opening_m)?;
         pos("gripper.finger_width_m", g.finger_width_m)?;
         pos("gripper.finger_thickness_m", g.finger_thickness_m)?;
+        pos("gripper.finger_length_m", g.finger_length_m)?;
+        if let Screen::Fitted(f) = &self.screen {
+            f.validate()?;
+            if self.refinement != Refinement::None {
+                return bad("the free-space refinement applies to the paper's screen only".into());
+            }
+        }
         if g.max_opening_m > 2.0 {
             return bad(format!(
                 "gripper opening {} m is not a parallel-jaw gripper",

@@ -1,9 +1,11 @@
 //! The GDI planner: object mask, samples, k-means, candidate rectangles, scoring, ranking.
 
 use crate::error::{GraspError, Result};
-use crate::gdi::{RectGeometry, RectScratch, centre_depth, score_rect};
+use crate::gdi::{
+    FittedGeometry, RectGeometry, RectScratch, centre_depth, score_fitted, score_rect,
+};
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
-use crate::params::{AngleMode, GdiParams, Lct, Refinement};
+use crate::params::{AngleMode, FittedScreen, GdiParams, Lct, Refinement, Screen};
 use dispick_core::{
     GraspCandidate, GraspPlanner, Mask, Pixel, PixelRect, PlanContext, RgbdFrame, Support,
     Workspace, median_in_place,
@@ -240,6 +242,54 @@ impl GdiPlanner {
         })
     }
 
+    /// The fitted screen's geometry at the centre's depth, with the fingertip and palm depths.
+    fn fitted_geometry(
+        &self,
+        frame: &RgbdFrame,
+        support: &Support,
+        u: i64,
+        v: i64,
+        z_c: f32,
+        f: &FittedScreen,
+    ) -> (FittedGeometry, f32, f32) {
+        let p = &self.params;
+        let gr = &p.gripper;
+        let zc = z_c as f64;
+        let px = |m: f64| m * frame.intrinsics().mean_focal() / zc;
+        let zs = if u >= 0 && v >= 0 {
+            support.depth_at(u as u32, v as u32) as f64
+        } else {
+            f64::NAN
+        };
+        let mut z_tip = zc + f.grasp_depth_m;
+        if zs.is_finite() && zs > 0.0 {
+            z_tip = z_tip.min(zs - f.table_clearance_m).max(zc);
+        }
+        let z_palm = z_tip - gr.finger_length_m;
+        let max_half_px = px(0.5 * (gr.max_opening_m - f.opening_margin_m).max(0.0));
+        let footprint_px = px(gr.finger_thickness_m + f.footprint_extra_m);
+        let half_len = (max_half_px + footprint_px).ceil() as usize + 2;
+        let plate_half_px = px(0.5 * gr.finger_width_m);
+        let half_wid = (plate_half_px + px(f.footprint_side_m)).ceil().max(1.0) as usize;
+        (
+            FittedGeometry {
+                half_len: half_len.min(4096),
+                half_wid: half_wid.min(1024),
+                plate_half_px,
+                max_half_px,
+                clearance_px: px(f.clearance_m),
+                footprint_px,
+                palm_half_px: px(0.5 * gr.max_opening_m + gr.finger_thickness_m),
+                strip_px: px(p.gdi_plus_half_width_m).max(0.5),
+                m_per_px: zc / frame.intrinsics().mean_focal(),
+                max_palm_hit: f.max_palm_hit,
+                perp_search_px: px(f.centre_search_m).round().clamp(0.0, 4096.0) as usize,
+            },
+            z_tip as f32,
+            z_palm as f32,
+        )
+    }
+
     fn run(
         &self,
         frame: &RgbdFrame,
@@ -355,21 +405,39 @@ impl GdiPlanner {
                 continue;
             };
             let g = self.geometry(frame, support, iu, iv, support_depth, z_c)?;
+            let fitted = match &p.screen {
+                Screen::Paper => None,
+                Screen::Fitted(f) => Some(self.fitted_geometry(frame, support, iu, iv, z_c, f)),
+            };
             for (ai, &raw_angle) in angles.iter().enumerate() {
                 rectangles += 1;
                 let angle = raw_angle.rem_euclid(PI);
-                let Some(r) = score_rect(
-                    frame.depth(),
-                    cu,
-                    cv,
-                    angle,
-                    z_c,
-                    p.hct_m as f32,
-                    &g,
-                    p.free_median_radius,
-                    p.refinement,
-                    &mut s.rect,
-                ) else {
+                let scored = match &fitted {
+                    None => score_rect(
+                        frame.depth(),
+                        cu,
+                        cv,
+                        angle,
+                        z_c,
+                        p.hct_m as f32,
+                        &g,
+                        p.free_median_radius,
+                        p.refinement,
+                        &mut s.rect,
+                    ),
+                    Some((fg, z_tip, z_palm)) => score_fitted(
+                        frame.depth(),
+                        cu,
+                        cv,
+                        angle,
+                        *z_tip,
+                        *z_palm,
+                        fg,
+                        p.free_median_radius,
+                        &mut s.rect,
+                    ),
+                };
+                let Some(r) = scored else {
                     rejected += 1;
                     continue;
                 };
@@ -378,7 +446,19 @@ impl GdiPlanner {
                     continue;
                 }
                 let (sn, cs) = angle.sin_cos();
-                let center = Pixel::new(cu + r.shift_px * cs, cv + r.shift_px * sn);
+                let center = Pixel::new(
+                    cu + r.shift_px * cs - r.shift_perp_px * sn,
+                    cv + r.shift_px * sn + r.shift_perp_px * cs,
+                );
+                // Missing depth is never a grasp centre.
+                let centre_known = center
+                    .to_index(frame.width(), frame.height())
+                    .and_then(|(u, v)| frame.depth().get(u, v))
+                    .is_some();
+                if !centre_known {
+                    rejected += 1;
+                    continue;
+                }
                 let depth_m = z_c as f64;
                 let Ok(point) = kin.deproject(center.u, center.v, depth_m) else {
                     rejected += 1;
@@ -390,7 +470,7 @@ impl GdiPlanner {
                         center,
                         angle_rad: angle,
                         opening_px: r.opening_px,
-                        opening_m: r.opening_px / scale,
+                        opening_m: r.opening_m.unwrap_or(r.opening_px / scale),
                         width_px: g.width_px,
                         depth_m,
                         gdi: r.gdi,

@@ -26,5 +26,7 @@
 //! planning, or anything that needs the colour image.
 
 mod planner;
+mod singulate;
 
 pub use planner::{FreeSpace, FreestPointPush, PushError, PushParams, free_space, free_space_with};
+pub use singulate::{SingulateParams, SingulatingPush};

@@ -589,8 +589,15 @@ impl Renderer {
     /// Render an [`RgbdFrame`]: colour, depth, the workspace rectangle and the empty-table depth
     /// as `Background::Image`.
     pub fn render_frame(&mut self, scene: &Scene) -> Result<RgbdFrame> {
+        self.render_frame_labelled(scene).map(|(f, _)| f)
+    }
+
+    /// [`Renderer::render_frame`] plus the label image (object id per pixel, row-major,
+    /// [`NO_OBJECT`] elsewhere): ground truth for evaluation, never for a planner.
+    pub fn render_frame_labelled(&mut self, scene: &Scene) -> Result<(RgbdFrame, Vec<u32>)> {
         let bg = self.background_depth(scene)?;
         let out = self.render(scene);
+        let labels = out.labels;
         let k = self.camera.intrinsics;
         let depth =
             DepthImage::from_metres(k.width, k.height, out.depth).map_err(SimError::Core)?;
@@ -599,7 +606,7 @@ impl Renderer {
             Ok(r) if r.width() > 0 && r.height() > 0 => frame.with_workspace(Workspace::Rect(r))?,
             _ => frame,
         };
-        Ok(frame.with_background(Background::Image(bg))?)
+        Ok((frame.with_background(Background::Image(bg))?, labels))
     }
 
     /// Ids of the objects visible in a render, with their pixel counts, in id order.

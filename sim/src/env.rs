@@ -100,6 +100,7 @@ impl Simulation {
 
     /// An RGB-D frame of the current scene.
     pub fn observe(&mut self) -> Result<RgbdFrame> {
+        self.scene.settle_for_observation()?;
         self.renderer.render_frame(&self.scene)
     }
 

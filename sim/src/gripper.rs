@@ -204,9 +204,73 @@ impl PushCommand {
     }
 }
 
+/// Why a grasp ended as it did, from the simulator's ground truth (never seen by a planner).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspCause {
+    /// One object lifted and held.
+    Success,
+    /// Two or more objects lifted and held.
+    MultiPick,
+    /// The force-guarded descent stopped on contact above the target depth, and nothing was
+    /// held (the contact may be with the target or a neighbour; see
+    /// [`GraspOutcome::descent_contacts`]).
+    DescentCollision,
+    /// No object lay between the plates at closing height.
+    Missed,
+    /// Something lay between the plates, but the fingers closed on nothing (it was squeezed
+    /// out).
+    EmptyClose,
+    /// The fingers closed on an object, which was not above the lift threshold after the lift.
+    SlippedLift,
+    /// Held after the lift, dropped during the hold.
+    SlippedHold,
+    /// The command could not be executed (off the table, a vertical closing axis).
+    Invalid,
+}
+
+impl GraspCause {
+    /// Every cause, in table order.
+    pub const ALL: [GraspCause; 8] = [
+        GraspCause::Success,
+        GraspCause::MultiPick,
+        GraspCause::DescentCollision,
+        GraspCause::Missed,
+        GraspCause::EmptyClose,
+        GraspCause::SlippedLift,
+        GraspCause::SlippedHold,
+        GraspCause::Invalid,
+    ];
+
+    /// The snake_case name used in records and tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            GraspCause::Success => "success",
+            GraspCause::MultiPick => "multi_pick",
+            GraspCause::DescentCollision => "descent_collision",
+            GraspCause::Missed => "missed",
+            GraspCause::EmptyClose => "empty_close",
+            GraspCause::SlippedLift => "slipped_lift",
+            GraspCause::SlippedHold => "slipped_hold",
+            GraspCause::Invalid => "invalid",
+        }
+    }
+}
+
+/// Fingers closer than this (m) at the end of closing hold nothing between them.
+pub const EMPTY_CLOSE_OPENING_M: f64 = 0.002;
+
 /// What a grasp did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspOutcome {
+    /// Why it ended as it did (ground truth).
+    pub cause: GraspCause,
+    /// Objects touching the gripper when the guarded descent stopped early (empty otherwise).
+    pub descent_contacts: Vec<ObjectId>,
+    /// Objects between the finger plates at closing height, before closing.
+    pub between_plates: Vec<ObjectId>,
+    /// Fingertip height (world z, m) where the descent ended.
+    pub tip_height_m: f64,
     /// At least one object was lifted and held.
     pub success: bool,
     /// The lifted objects (removed from the scene).
@@ -461,6 +525,31 @@ impl Gripper {
         total
     }
 
+    /// Objects (id order) in contact with the gripper during the last step.
+    fn contact_objects(&self, scene: &Scene, g: &GripperBodies) -> Vec<ObjectId> {
+        let mut ids = Vec::new();
+        for c in &g.colliders {
+            for pair in scene.world.narrow_phase.contact_pairs_with(*c) {
+                let other = if pair.collider1 == *c {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if pair.total_impulse_magnitude() <= 0.0 {
+                    continue;
+                }
+                if let Some(col) = scene.world.colliders.get(other)
+                    && col.user_data < (1u128 << 64)
+                {
+                    ids.push(ObjectId(col.user_data as u32));
+                }
+            }
+        }
+        ids.sort();
+        ids.dedup();
+        ids
+    }
+
     fn move_palm(&self, scene: &mut Scene, g: &GripperBodies, tcp: &Isometry3<f64>) -> Result<()> {
         if let Some(b) = scene.world.bodies.get_mut(g.palm) {
             b.set_next_kinematic_position(iso_to_pose(tcp));
@@ -608,9 +697,18 @@ impl Gripper {
                     return Err(e);
                 }
             };
+        let descent_contacts = if stopped_early {
+            self.contact_objects(scene, &g)
+        } else {
+            Vec::new()
+        };
         let at = iso_xyz(pw.x, pw.y, tip_z, rot);
+        let between_plates = scene.objects_in_box(
+            &(at * Translation3::new(0.0, 0.0, p.finger_length_m / 2.0)),
+            [half_gap, p.finger_width_m / 2.0, p.finger_length_m / 2.0],
+        );
         let result = self.close_lift_hold(scene, &g, &at);
-        let (final_opening, lifted) = match result {
+        let (final_opening, held_after_lift, lifted) = match result {
             Ok(r) => r,
             Err(e) => {
                 self.remove(scene, g);
@@ -625,7 +723,20 @@ impl Gripper {
         let robot_seconds = self
             .time_model
             .pick_seconds(&Point3::new(pw.x, pw.y, tip_z), yaw)?;
+        let cause = match lifted.len() {
+            1 => GraspCause::Success,
+            n if n >= 2 => GraspCause::MultiPick,
+            _ if stopped_early => GraspCause::DescentCollision,
+            _ if between_plates.is_empty() => GraspCause::Missed,
+            _ if final_opening < EMPTY_CLOSE_OPENING_M => GraspCause::EmptyClose,
+            _ if held_after_lift == 0 => GraspCause::SlippedLift,
+            _ => GraspCause::SlippedHold,
+        };
         Ok(GraspOutcome {
+            cause,
+            descent_contacts,
+            between_plates,
+            tip_height_m: tip_z,
             success: !lifted.is_empty(),
             multi_pick: lifted.len() >= 2,
             lifted,
@@ -643,7 +754,7 @@ impl Gripper {
         scene: &mut Scene,
         g: &GripperBodies,
         at: &Isometry3<f64>,
-    ) -> Result<(f64, Vec<ObjectId>)> {
+    ) -> Result<(f64, usize, Vec<ObjectId>)> {
         let p = &self.params;
         let dt = scene.params().physics.dt;
         let stall_steps = ((p.stall_time_s / dt).round() as usize).max(1);
@@ -670,12 +781,19 @@ impl Gripper {
         let (a, _) = self.finger_state(scene, g);
         let opening = (a[0] + a[1] - p.finger_thickness_m).max(0.0);
         let top = self.lift(scene, g, at, p.lift_height_m)?;
+        let after_lift = self.held(scene, &top)?.len();
         let hold_steps = (p.hold_s / dt).round() as usize;
         for _ in 0..hold_steps {
             self.move_palm(scene, g, &top)
                 .map_err(|e| in_phase(e, "hold"))?;
         }
-        // Lifted: objects above the threshold whose centre is near the fingers.
+        let lifted = self.held(scene, &top)?;
+        Ok((opening, after_lift, lifted))
+    }
+
+    /// Objects above the lift threshold whose centre is near the fingers at `top`.
+    fn held(&self, scene: &Scene, top: &Isometry3<f64>) -> Result<Vec<ObjectId>> {
+        let p = &self.params;
         let inv = top.inverse();
         let mut lifted = Vec::new();
         for id in scene.object_ids() {
@@ -689,7 +807,7 @@ impl Gripper {
                 lifted.push(id);
             }
         }
-        Ok((opening, lifted))
+        Ok(lifted)
     }
 
     /// Execute a push given in the camera frame: close, move above the start, descend to push

@@ -41,14 +41,17 @@ mod texture;
 pub use camera::{Camera, NO_OBJECT, NoiseParams, RenderOutput, Renderer};
 pub use env::{SimConfig, Simulation};
 pub use error::{Result, SimError};
-pub use gripper::{GraspCommand, GraspOutcome, Gripper, GripperParams, PushCommand, PushOutcome};
+pub use gripper::{
+    EMPTY_CLOSE_OPENING_M, GraspCause, GraspCommand, GraspOutcome, Gripper, GripperParams,
+    PushCommand, PushOutcome,
+};
 pub use objects::{ObjectSpec, Part, PartShape, ycb_library};
 pub use pile::{PileParams, PileReport, generate_pile, heap_seed, pile_kinds, place_on_table};
 pub use robot_time::{
     CartesianTimeModel, MotionSegment, RobotTimeModel, SegmentKind, UrTimeModel, trapezoid_time,
 };
 pub use scene::{
-    BinParams, FALLEN_BELOW_M, ObjectId, PhysicsParams, Scene, SceneObject, SceneParams, StaticBox,
-    StaticKind,
+    BinParams, FALLEN_BELOW_M, OBSERVE_REST_ANG_RAD_S, OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S,
+    ObjectId, PhysicsParams, Scene, SceneObject, SceneParams, StaticBox, StaticKind,
 };
 pub use texture::Texture;

@@ -237,6 +237,15 @@ pub struct SceneObject {
 /// An object whose centre is this far below the table top has fallen off the table (m).
 pub const FALLEN_BELOW_M: f64 = 0.2;
 
+/// Longest wait for the scene to come to rest before a camera frame (s): the time a UR10 takes
+/// to retreat from the workspace after an action (docs/SIMULATION.md).
+pub const OBSERVE_SETTLE_CAP_S: f64 = 2.0;
+/// Objects slower than this (m/s) count as at rest for a camera frame (5 mm/s: less than a
+/// millimetre of travel during the ~0.2 s a grasp takes to reach the object).
+pub const OBSERVE_REST_LIN_M_S: f64 = 0.005;
+/// Angular rest threshold for a camera frame (rad/s).
+pub const OBSERVE_REST_ANG_RAD_S: f64 = 0.05;
+
 /// Collider user data tags.
 pub(crate) const TAG_STATIC: u128 = 1 << 64;
 pub(crate) const TAG_GRIPPER: u128 = 2 << 64;
@@ -696,6 +705,22 @@ impl Scene {
 
     /// Step until every object is slower than the thresholds (checked each step) or
     /// `max_time_s` has passed; returns the simulated time spent.
+    /// Lets the scene come to rest before a camera frame is taken, as it does on a real cell
+    /// while the robot retreats out of the camera's view (more than a second of UR10 motion):
+    /// until every object is slower than [`OBSERVE_REST_LIN_M_S`] and
+    /// [`OBSERVE_REST_ANG_RAD_S`], at most [`OBSERVE_SETTLE_CAP_S`]. Without it, an object still
+    /// rolling at the end of the previous action's settling (up to 0.02 m/s) is seen in one place
+    /// and grasped in another (docs/SIMULATION.md). Returns the simulated seconds.
+    pub fn settle_for_observation(&mut self) -> Result<f64> {
+        self.settle(
+            OBSERVE_SETTLE_CAP_S,
+            OBSERVE_REST_LIN_M_S,
+            OBSERVE_REST_ANG_RAD_S,
+        )
+    }
+
+    /// Steps until every object is slower than `lin_m_s` and `ang_rad_s` (at least 4 steps), at
+    /// most `max_time_s`; returns the simulated seconds.
     pub fn settle(&mut self, max_time_s: f64, lin_m_s: f64, ang_rad_s: f64) -> Result<f64> {
         let dt = self.params.physics.dt;
         let max_steps = (max_time_s / dt).ceil() as usize;
@@ -746,6 +771,60 @@ impl Scene {
         let o = self.object(id)?;
         let body = self.body_pose(o.body);
         Ok(o.spec.parts.iter().map(|p| body * p.pose).collect())
+    }
+
+    /// Objects (in id order) whose colliders overlap a box of half extents `half` (m) at `pose`
+    /// (world frame). Used to tell what lies between the finger plates.
+    pub fn objects_in_box(&self, pose: &Isometry3<f64>, half: [f64; 3]) -> Vec<ObjectId> {
+        let probe = rapier3d::parry::shape::Cuboid::new(Vector::new(
+            half[0] as f32,
+            half[1] as f32,
+            half[2] as f32,
+        ));
+        let at = iso_to_pose(pose);
+        let mut out = Vec::new();
+        for o in &self.objects {
+            let hit = o.colliders.iter().any(|c| {
+                self.world.colliders.get(*c).is_some_and(|c| {
+                    rapier3d::parry::query::intersection_test(&at, &probe, c.position(), c.shape())
+                        .is_ok_and(|r| r.intersecting)
+                })
+            });
+            if hit {
+                out.push(o.id);
+            }
+        }
+        out
+    }
+
+    /// Clearance of an object: the smallest distance (m) between its colliders and those of
+    /// any other object; `None` when it is alone on the table. Touching objects give 0.
+    pub fn clearance(&self, id: ObjectId) -> Result<Option<f64>> {
+        let me = self.object(id)?;
+        let mut best: Option<f64> = None;
+        for o in self.objects.iter().filter(|o| o.id != id) {
+            for a in me
+                .colliders
+                .iter()
+                .filter_map(|c| self.world.colliders.get(*c))
+            {
+                for b in o
+                    .colliders
+                    .iter()
+                    .filter_map(|c| self.world.colliders.get(*c))
+                {
+                    let d = rapier3d::parry::query::distance(
+                        a.position(),
+                        a.shape(),
+                        b.position(),
+                        b.shape(),
+                    )
+                    .map_or(f64::INFINITY, |d| d.distance as f64);
+                    best = Some(best.map_or(d, |x| x.min(d)));
+                }
+            }
+        }
+        Ok(best)
     }
 
     /// Teleport an object (zero velocity).

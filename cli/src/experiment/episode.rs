@@ -4,8 +4,8 @@ use super::records::TrialRecord;
 use dispick::core::{Decision, Outcome, Policy, RgbdFrame};
 use dispick::{DecisionTrace, Picker, mix_seed};
 use dispick_sim::{
-    Camera, GraspCommand, Gripper, PileParams, PushCommand, Renderer, Scene, SceneParams,
-    generate_pile, ycb_library,
+    Camera, GraspCause, GraspCommand, Gripper, NO_OBJECT, ObjectId, PileParams, PushCommand,
+    Renderer, Scene, SceneParams, SimError, generate_pile, pile_kinds, ycb_library,
 };
 use std::sync::OnceLock;
 
@@ -17,6 +17,9 @@ pub enum Protocol {
     Paper,
     /// VGN/GIGA clutter removal: 5-object piles, 2 consecutive failures end a round.
     Vgn,
+    /// The isolated-object ceiling: heap i holds one object, kind `i mod K` of the object set's
+    /// default mix, and ends after the first action.
+    Singles,
 }
 
 impl Protocol {
@@ -25,6 +28,7 @@ impl Protocol {
         match self {
             Protocol::Paper => "paper",
             Protocol::Vgn => "vgn",
+            Protocol::Singles => "singles",
         }
     }
 
@@ -33,6 +37,7 @@ impl Protocol {
         match self {
             Protocol::Paper => 10,
             Protocol::Vgn => 2,
+            Protocol::Singles => 1,
         }
     }
 
@@ -42,6 +47,7 @@ impl Protocol {
             (_, Some(n)) => PileParams::with_count(n),
             (Protocol::Paper, None) => PileParams::default(),
             (Protocol::Vgn, None) => PileParams::with_count(5),
+            (Protocol::Singles, None) => PileParams::with_count(1),
         }
     }
 }
@@ -125,22 +131,10 @@ pub fn run_heap(
             heap: labels.heap,
             heap_seed: seed,
             heap_objects: records.first().map_or(0, |r| r.heap_objects),
-            heap_actions: 0,
             action_index: records.len(),
             action: "error".into(),
             reason: msg,
-            objects_before: 0,
-            success: false,
-            multi_pick: false,
-            lifted: 0,
-            lost: 0,
-            global_clutter: None,
-            local_clutter: None,
-            area_fraction: 0.0,
-            k: 0,
-            planning_ms: 0.0,
-            robot_s: 0.0,
-            sim_s: 0.0,
+            ..Default::default()
         });
     } else if records.is_empty() {
         return Err(format!("heap {}: no record", labels.heap));
@@ -165,13 +159,17 @@ fn try_heap(
 ) -> Result<(), HeapError> {
     let seed = heap_seed(labels.base_seed, labels.heap);
     let scene_params = SceneParams::default();
-    let (mut scene, report) = generate_pile(
-        &scene_params,
-        &setup.protocol.pile(setup.objects),
-        library(),
-        seed,
-    )
-    .map_err(|e| HeapError::Sim(format!("heap {}: pile generation: {e}", labels.heap)))?;
+    let mut pile = setup.protocol.pile(setup.objects);
+    if setup.protocol == Protocol::Singles {
+        let kinds = pile_kinds(library(), &pile).map_err(|e| HeapError::Sim(e.to_string()))?;
+        let kind = &kinds[(labels.heap % kinds.len().max(1) as u64) as usize];
+        pile = PileParams {
+            kinds: Some(vec![kind.name.clone()]),
+            ..PileParams::with_count(1)
+        };
+    }
+    let (mut scene, report) = generate_pile(&scene_params, &pile, library(), seed)
+        .map_err(|e| HeapError::Sim(format!("heap {}: pile generation: {e}", labels.heap)))?;
     let camera = Camera::default()
         .scaled(setup.resolution.0, setup.resolution.1)
         .map_err(|e| HeapError::Sim(e.to_string()))?;
@@ -179,8 +177,26 @@ fn try_heap(
     let gripper = Gripper::new(Default::default()).map_err(|e| HeapError::Sim(e.to_string()))?;
     picker.reset();
     let n0 = scene.object_count();
-    let cap = 3 * report.requested.max(1);
+    let cap = match setup.protocol {
+        Protocol::Singles => 1,
+        _ => 3 * report.requested.max(1),
+    };
     let mut consecutive_failed = 0usize;
+    if n0 == 0 {
+        // Every object of the pile ended outside the workspace: an empty heap, logged as such.
+        records.push(TrialRecord {
+            experiment: labels.experiment.clone(),
+            config: labels.config.clone(),
+            protocol: setup.protocol.name().into(),
+            base_seed: labels.base_seed,
+            heap: labels.heap,
+            heap_seed: seed,
+            action: "done".into(),
+            reason: "empty_heap".into(),
+            ..Default::default()
+        });
+        return Ok(());
+    }
     let fail = |e: &dyn std::fmt::Display| {
         HeapError::Sim(format!("heap {} (seed {seed}): {e}", labels.heap))
     };
@@ -190,8 +206,22 @@ fn try_heap(
     {
         let before = scene.object_count();
         picker.set_true_count(Some(before));
-        let frame = renderer.render_frame(&scene).map_err(|e| fail(&e))?;
+        scene.settle_for_observation().map_err(|e| fail(&e))?;
+        let (frame, labels_img) = renderer
+            .render_frame_labelled(&scene)
+            .map_err(|e| fail(&e))?;
+        let object_at = |p: dispick::core::Pixel| -> Option<ObjectId> {
+            let (u, v) = p.to_index(frame.width(), frame.height())?;
+            let l = labels_img[(v as usize) * frame.width() as usize + u as usize];
+            (l != NO_OBJECT).then_some(ObjectId(l))
+        };
         let (decision, trace) = picker.decide_traced(&frame).map_err(|e| fail(&e))?;
+        let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
+        let target_id = match &decision {
+            Decision::Grasp(c) => object_at(c.center),
+            Decision::Push(p) => object_at(p.from),
+            Decision::Done => None,
+        };
         let mut rec = TrialRecord {
             experiment: labels.experiment.clone(),
             config: labels.config.clone(),
@@ -200,7 +230,6 @@ fn try_heap(
             heap: labels.heap,
             heap_seed: seed,
             heap_objects: n0,
-            heap_actions: 0,
             action_index: records.len(),
             action: decision.kind().into(),
             reason: serde_json::to_value(trace.reason)
@@ -208,10 +237,6 @@ fn try_heap(
                 .and_then(|v| v.as_str().map(String::from))
                 .unwrap_or_default(),
             objects_before: before,
-            success: false,
-            multi_pick: false,
-            lifted: 0,
-            lost: 0,
             global_clutter: trace.global_clutter,
             local_clutter: trace
                 .chosen
@@ -219,38 +244,76 @@ fn try_heap(
             area_fraction: trace.area_fraction,
             k: trace.k,
             planning_ms: trace.timing.total_ms,
-            robot_s: 0.0,
-            sim_s: 0.0,
+            target: target_id.and_then(|id| kind_of(&scene, id)),
+            gdi: chosen.map(|c| c.gdi),
+            gdi_plus: chosen.map(|c| c.gdi_plus),
+            ..Default::default()
         };
         match &decision {
             Decision::Grasp(c) => {
-                let out = gripper
-                    .execute_grasp(&mut scene, &camera, &GraspCommand::from_candidate(c))
-                    .map_err(|e| fail(&e))?;
-                rec.success = out.success;
-                rec.multi_pick = out.multi_pick;
-                rec.lifted = out.lifted.len();
-                rec.lost = out.lost.len();
-                rec.robot_s = out.robot_seconds;
-                rec.sim_s = out.sim_seconds;
-                let o = if out.success {
+                rec.gdi = Some(c.gdi);
+                rec.gdi_plus = Some(c.gdi_plus);
+                rec.opening_m = Some(c.opening_m);
+                let out = match gripper.execute_grasp(
+                    &mut scene,
+                    &camera,
+                    &GraspCommand::from_candidate(c),
+                ) {
+                    Ok(out) => Some(out),
+                    // A command the robot cannot execute is the planner's failed attempt.
+                    Err(SimError::InvalidAction(_)) => None,
+                    Err(e) => return Err(fail(&e)),
+                };
+                match &out {
+                    Some(out) => {
+                        rec.success = out.success;
+                        rec.multi_pick = out.multi_pick;
+                        rec.lifted = out.lifted.len();
+                        rec.lost = out.lost.len();
+                        rec.robot_s = out.robot_seconds;
+                        rec.sim_s = out.sim_seconds;
+                        rec.cause = Some(out.cause.name().into());
+                        if out.cause == GraspCause::DescentCollision {
+                            let on_target =
+                                target_id.is_some_and(|t| out.descent_contacts.contains(&t));
+                            let on_other =
+                                out.descent_contacts.iter().any(|&o| Some(o) != target_id);
+                            rec.contact = Some(
+                                match (on_target, on_other) {
+                                    (true, true) => "both",
+                                    (true, false) => "target",
+                                    _ => "neighbour",
+                                }
+                                .into(),
+                            );
+                        }
+                    }
+                    None => rec.cause = Some(GraspCause::Invalid.name().into()),
+                }
+                let success = rec.success;
+                let o = if success {
                     Outcome::Grasped {
-                        objects: out.lifted.len(),
+                        objects: rec.lifted,
                     }
                 } else {
                     Outcome::GraspFailed
                 };
                 picker.report(&o);
-                if out.success {
+                if success {
                     consecutive_failed = 0
                 } else {
                     consecutive_failed += 1
                 }
             }
             Decision::Push(p) => {
+                rec.clearance_before = target_id.and_then(|t| scene.clearance(t).ok().flatten());
                 let out = gripper
                     .execute_push(&mut scene, &camera, &PushCommand::from_plan(p))
                     .map_err(|e| fail(&e))?;
+                rec.clearance_after = target_id
+                    .filter(|t| !out.lost.contains(t))
+                    .and_then(|t| scene.clearance(t).ok().flatten());
+                rec.moved = out.moved.len();
                 rec.success = out.any_moved();
                 rec.lost = out.lost.len();
                 rec.robot_s = out.robot_seconds;
@@ -284,6 +347,15 @@ fn try_heap(
         scene.remove_lost();
     }
     Ok(())
+}
+
+/// The kind (library name) of a scene object.
+fn kind_of(scene: &Scene, id: ObjectId) -> Option<String> {
+    scene
+        .objects()
+        .iter()
+        .find(|o| o.id == id)
+        .map(|o| o.spec.name.clone())
 }
 
 /// Objects removed from a heap (lifted) by its records.

@@ -4,6 +4,7 @@
 //! (base seed, i), so shards (`--shard i/n`, Slurm arrays, Kubernetes Indexed Jobs) merged with
 //! `dispick merge` give the single run's result.
 
+pub mod causes;
 pub mod demo;
 pub mod episode;
 pub mod plots;
@@ -49,6 +50,10 @@ pub struct ExperimentArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Parameter overrides (`params.toml`, as `dispick plan --config` reads it) applied to every
+    /// variant of the table, clutter-effect and vgn experiments.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -78,7 +83,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         resolution: parse_resolution(&a.resolution)?,
         ..Default::default()
     };
-    let mut cfgs = configs(a.experiment, trials, a.seed, &setup);
+    let mut cfgs = configs(a.experiment, trials, a.seed, &setup, a.config.as_deref());
     if let Some(only) = &a.only {
         let keep: Vec<&str> = only.split(',').map(str::trim).collect();
         cfgs.retain(|c| keep.contains(&c.label.as_str()));
@@ -159,10 +164,11 @@ pub struct MergeArgs {
 pub fn merge(a: &MergeArgs) -> Result<serde_json::Value, String> {
     let trials = a.trials.unwrap_or(a.experiment.default_trials());
     let heaps = runner::merge_dirs(&a.dirs)?;
-    let cfgs: Vec<runner::Config> = configs(a.experiment, trials, a.seed, &Default::default())
-        .into_iter()
-        .filter(|c| heaps.keys().any(|(l, _)| l == &c.label))
-        .collect();
+    let cfgs: Vec<runner::Config> =
+        configs(a.experiment, trials, a.seed, &Default::default(), None)
+            .into_iter()
+            .filter(|c| heaps.keys().any(|(l, _)| l == &c.label))
+            .collect();
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     // Keep exactly the records of the merged run (the first `trials` of each configuration).
     let mut kept = std::collections::BTreeMap::new();

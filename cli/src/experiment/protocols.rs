@@ -1,5 +1,6 @@
 //! The paper's experiments and the VGN benchmark: configurations, summaries, tables and plots.
 
+use super::causes::{CauseSummary, analyse};
 use super::episode::{HeapSetup, Protocol, removed};
 use super::plots;
 use super::records::{HeapKey, TrialRecord};
@@ -28,6 +29,9 @@ pub enum Experiment {
     Vgn,
     /// Calibration of Disperse+Grasp's clutter thresholds: GS over T_global x T_local.
     ThresholdSweep,
+    /// The isolated-object ceiling: one object per heap, each kind of the default mix in turn,
+    /// first grasp only.
+    Singles,
 }
 
 impl Experiment {
@@ -40,6 +44,7 @@ impl Experiment {
             Experiment::ClutterEffect => "clutter-effect",
             Experiment::Vgn => "vgn",
             Experiment::ThresholdSweep => "threshold-sweep",
+            Experiment::Singles => "singles",
         }
     }
 
@@ -50,6 +55,7 @@ impl Experiment {
             Experiment::KAblation | Experiment::ClutterEffect => 500,
             Experiment::GdiSweep | Experiment::ThresholdSweep => 100,
             Experiment::Vgn => 100,
+            Experiment::Singles => 260,
         }
     }
 }
@@ -65,10 +71,19 @@ pub const SWEEP_T_LOCAL: [f64; 3] = [3.5, 4.5, 5.5];
 /// Seeds of the VGN protocol.
 pub const VGN_SEEDS: u64 = 5;
 
-fn variant_config(v: Variant, trials: usize, base_seed: u64, setup: &HeapSetup) -> Config {
+fn variant_config(
+    v: Variant,
+    trials: usize,
+    base_seed: u64,
+    setup: &HeapSetup,
+    config: Option<&Path>,
+) -> Config {
+    let config = config.map(Path::to_path_buf);
     Config {
         label: v.name().into(),
-        make: Box::new(move |seed| Picker::variant(v, seed).map_err(|e| e.to_string())),
+        make: Box::new(move |seed| {
+            crate::plan::build_picker(v, seed, config.as_deref()).map_err(|e| e.to_string())
+        }),
         setup: setup.clone(),
         trials,
         per_heap: false,
@@ -103,12 +118,19 @@ fn optim_with(
     }
 }
 
-/// The configurations of an experiment.
-pub fn configs(e: Experiment, trials: usize, base_seed: u64, setup: &HeapSetup) -> Vec<Config> {
+/// The configurations of an experiment. `config` (a `params.toml` as `dispick plan --config`
+/// reads it) overlays every variant-based configuration (table, clutter-effect, vgn).
+pub fn configs(
+    e: Experiment,
+    trials: usize,
+    base_seed: u64,
+    setup: &HeapSetup,
+    config: Option<&Path>,
+) -> Vec<Config> {
     match e {
         Experiment::Table => Variant::ALL
             .iter()
-            .map(|&v| variant_config(v, trials, base_seed, setup))
+            .map(|&v| variant_config(v, trials, base_seed, setup, config))
             .collect(),
         Experiment::KAblation => {
             let mut c: Vec<Config> = [5usize, 10, 15, 20]
@@ -199,19 +221,42 @@ pub fn configs(e: Experiment, trials: usize, base_seed: u64, setup: &HeapSetup) 
             }
             c
         }
-        Experiment::ClutterEffect => [Variant::GraspOptimAdaptive, Variant::DisperseGrasp]
-            .iter()
-            .map(|&v| variant_config(v, trials, base_seed, setup))
-            .collect(),
+        Experiment::Singles => {
+            let setup = HeapSetup {
+                protocol: Protocol::Singles,
+                ..setup.clone()
+            };
+            Variant::ALL
+                .iter()
+                .map(|&v| {
+                    let mut c = variant_config(v, trials, base_seed, &setup, config);
+                    c.per_heap = true;
+                    c
+                })
+                .collect()
+        }
+        Experiment::ClutterEffect => [
+            Variant::GraspOptimAdaptive,
+            Variant::DisperseGrasp,
+            Variant::DisperseGraspPlus,
+        ]
+        .iter()
+        .map(|&v| variant_config(v, trials, base_seed, setup, config))
+        .collect(),
         Experiment::Vgn => {
             let setup = HeapSetup {
                 protocol: Protocol::Vgn,
                 ..setup.clone()
             };
             let mut c = Vec::new();
-            for v in [Variant::GraspOptimAdaptive, Variant::DisperseGrasp] {
+            for v in [
+                Variant::GraspOptimAdaptive,
+                Variant::DisperseGrasp,
+                Variant::DisperseGraspPlus,
+            ] {
                 for s in 0..VGN_SEEDS {
-                    let mut cfg = variant_config(v, trials, base_seed.wrapping_add(s), &setup);
+                    let mut cfg =
+                        variant_config(v, trials, base_seed.wrapping_add(s), &setup, config);
                     cfg.label = format!("{}/seed{s}", v.name());
                     cfg.per_heap = true;
                     c.push(cfg);
@@ -235,6 +280,8 @@ pub struct ConfigSummary {
     pub declutter_rate: f64,
     /// Per objects-in-scene bin (1-5, 6-10, 11-15, 16-20): metrics.
     pub by_objects: Vec<(String, Metrics)>,
+    /// Failure causes, success per object kind, push effect, failure prediction.
+    pub causes: CauseSummary,
 }
 
 /// Everything an experiment writes into `summary.json`.
@@ -294,6 +341,7 @@ pub fn summarise(
                 0.0
             },
             by_objects,
+            causes: analyse(&recs, &BINS, bin_of),
         });
     }
     Ok(Summary {
@@ -386,6 +434,12 @@ pub fn write_outputs(e: Experiment, s: &Summary, out: &Path) -> Result<(), Strin
             }
         }
     }
+    let rows: Vec<(&str, &CauseSummary)> = s
+        .configs
+        .iter()
+        .map(|c| (c.config.as_str(), &c.causes))
+        .collect();
+    md.push_str(&super::causes::markdown(&rows));
     write_atomic(&out.join("results.md"), md.as_bytes())?;
     plot(e, s, out)
 }
@@ -438,6 +492,13 @@ fn plot(e: Experiment, s: &Summary, out: &Path) -> Result<(), String> {
                 ("MPC %", tri(|m| &m.mpc)),
                 ("GS_wm %", tri(|m| &m.gs_wm)),
             ],
+            "percent",
+        ),
+        Experiment::Singles => plots::bars(
+            &out.join("singles.png"),
+            "Isolated objects: first-grasp success (95 % CI)",
+            &labels,
+            &[("GS %", tri(|m| &m.gs)), ("GS_wm %", tri(|m| &m.gs_wm))],
             "percent",
         ),
         Experiment::KAblation => {

@@ -6,7 +6,10 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 
 /// One executed action (a grasp attempt, a push, or the end of a heap), as logged.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Fields added after the first release carry `#[serde(default)]`, so older `trials.jsonl` files
+/// still load.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
     /// Experiment name (`table`, `k-ablation`, ...).
     pub experiment: String,
@@ -54,6 +57,35 @@ pub struct TrialRecord {
     pub robot_s: f64,
     /// Simulated physics time of the action, seconds.
     pub sim_s: f64,
+    /// Grasp: why it ended as it did, from ground truth (`success`, `multi_pick`,
+    /// `descent_collision`, `missed`, `empty_close`, `slipped_lift`, `slipped_hold`, `invalid`).
+    #[serde(default)]
+    pub cause: Option<String>,
+    /// Grasp: what stopped a `descent_collision` — `target`, `neighbour` or `both`.
+    #[serde(default)]
+    pub contact: Option<String>,
+    /// Kind of the object under the grasp centre (or the push origin), from the label image;
+    /// `None` on the bare table.
+    #[serde(default)]
+    pub target: Option<String>,
+    /// Executed grasp: GDI, GDI+ and their sum as ranked.
+    #[serde(default)]
+    pub gdi: Option<f64>,
+    /// Executed grasp: GDI+ (centre fill), percent.
+    #[serde(default)]
+    pub gdi_plus: Option<f64>,
+    /// Executed grasp: the commanded opening, metres.
+    #[serde(default)]
+    pub opening_m: Option<f64>,
+    /// Push: objects displaced by more than 5 mm.
+    #[serde(default)]
+    pub moved: usize,
+    /// Push: the target's clearance (distance to its nearest neighbour, m) before the push.
+    #[serde(default)]
+    pub clearance_before: Option<f64>,
+    /// Push: the target's clearance after the push (`None` when the target was lost or alone).
+    #[serde(default)]
+    pub clearance_after: Option<f64>,
 }
 
 impl TrialRecord {

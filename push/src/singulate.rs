@@ -1,0 +1,391 @@
+//! A push that singulates: the direction in which the target has the longest free corridor, a
+//! start behind it where the closed fingers and the palm fit, and a length that moves it a few
+//! centimetres into that corridor — not across the workspace.
+
+use crate::planner::{PushError, free_space_with};
+use dispick_core::{Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Parameters of [`SingulatingPush`], all metric.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SingulateParams {
+    /// A pixel is free (bare support) when its depth is within this of the support, metres.
+    pub free_tolerance_m: f64,
+    /// Directions tried (evenly spaced over the full turn).
+    pub directions: usize,
+    /// How far the target is pushed once touched, metres (shortened to its free corridor).
+    pub push_distance_m: f64,
+    /// Half width of the corridor the target needs ahead of it, metres.
+    pub corridor_half_width_m: f64,
+    /// How far behind the target's back edge the fingers may go down, metres.
+    pub max_behind_m: f64,
+    /// How far ahead of the target the planner looks for its front edge, metres.
+    pub max_extent_m: f64,
+    /// Half size of the closed fingers' footprint (square), metres.
+    pub finger_half_m: f64,
+    /// Half length of the palm across the push direction, metres.
+    pub palm_half_length_m: f64,
+    /// Height of the palm's underside above the fingertips, metres (the finger length).
+    pub palm_height_m: f64,
+    /// Fingertip height above the support during the push, metres.
+    pub push_height_m: f64,
+    /// Pushes end at least this far inside the workspace, metres.
+    pub workspace_margin_m: f64,
+    /// Keep the free-space distance map in the plan (for pictures).
+    pub keep_distance_map: bool,
+}
+
+impl Default for SingulateParams {
+    /// The simulator's gripper (closed fingers 2 x 0.01 m by 0.02 m, palm 0.17 m long,
+    /// 0.05 m fingers); a 6 cm push with a 3 cm half-width corridor.
+    fn default() -> Self {
+        SingulateParams {
+            free_tolerance_m: 0.015,
+            directions: 16,
+            push_distance_m: 0.06,
+            corridor_half_width_m: 0.03,
+            max_behind_m: 0.08,
+            max_extent_m: 0.15,
+            finger_half_m: 0.013,
+            palm_half_length_m: 0.085,
+            palm_height_m: 0.05,
+            push_height_m: 0.02,
+            workspace_margin_m: 0.03,
+            keep_distance_map: true,
+        }
+    }
+}
+
+impl SingulateParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), PushError> {
+        for (n, x) in [
+            ("free_tolerance_m", self.free_tolerance_m),
+            ("push_distance_m", self.push_distance_m),
+            ("corridor_half_width_m", self.corridor_half_width_m),
+            ("max_behind_m", self.max_behind_m),
+            ("max_extent_m", self.max_extent_m),
+            ("finger_half_m", self.finger_half_m),
+        ] {
+            if !(x.is_finite() && x > 0.0 && x < 2.0) {
+                return Err(PushError::InvalidParameter(format!(
+                    "{n} = {x} must be finite, positive and below 2 m"
+                )));
+            }
+        }
+        for (n, x) in [
+            ("palm_half_length_m", self.palm_half_length_m),
+            ("palm_height_m", self.palm_height_m),
+            ("push_height_m", self.push_height_m),
+            ("workspace_margin_m", self.workspace_margin_m),
+        ] {
+            if !(x.is_finite() && (0.0..2.0).contains(&x)) {
+                return Err(PushError::InvalidParameter(format!(
+                    "{n} = {x} must be finite, non-negative and below 2 m"
+                )));
+            }
+        }
+        if !(4..=360).contains(&self.directions) {
+            return Err(PushError::InvalidParameter(format!(
+                "directions = {} must be in 4..=360",
+                self.directions
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Singulating push-to-move: for each of `directions` directions, the target's back and front
+/// edges along it (where the bare support starts), the free corridor ahead of the front edge
+/// (the distance-transform value along the path stays above the corridor half width), and a
+/// start behind the back edge where the closed fingers reach push height and the palm clears
+/// everything. The direction with the longest corridor (up to the push distance) and a safe
+/// start wins; the push ends `push_distance` (or the corridor) past the back edge, inside the
+/// workspace margin. Falls back to the longest corridor without a safe start, marked unsafe.
+#[derive(Clone, Debug, Default)]
+pub struct SingulatingPush {
+    params: SingulateParams,
+}
+
+impl SingulatingPush {
+    /// A planner with checked parameters.
+    pub fn new(params: SingulateParams) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(SingulatingPush { params })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SingulateParams {
+        &self.params
+    }
+}
+
+/// One direction's geometry, pixels along the direction from the origin.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    dir: (f64, f64),
+    back: f64,
+    front: f64,
+    start: Option<f64>,
+    travel: f64,
+}
+
+impl PushPlanner for SingulatingPush {
+    fn plan(&self, frame: &RgbdFrame, from: Pixel) -> Result<PushPlan, Error> {
+        let p = &self.params;
+        let (w, h) = (frame.width(), frame.height());
+        let outside = || PushError::OriginOutside {
+            u: from.u,
+            v: from.v,
+        };
+        let (su, sv) = from.to_index(w, h).ok_or_else(outside)?;
+        if !frame.in_workspace(su, sv) {
+            return Err(outside().into());
+        }
+        // The distance map is needed for the corridors.
+        let fs = free_space_with(frame, p.free_tolerance_m, true)?;
+        let support = frame.support()?;
+        let depth = frame.depth();
+        let k = frame.intrinsics();
+        let bg_s = support.depth_at(su, sv);
+        if bg_s.is_nan() {
+            return Err(PushError::UnknownSupport(su, sv).into());
+        }
+        let to_px = |m: f64| k.metres_to_pixels(m, bg_s as f64);
+        let ws_margin = to_px(p.workspace_margin_m);
+        let bounds = fs.bounds;
+        // Height above the support (NaN: unknown) and "inside the workspace with the margin".
+        let height = |u: f64, v: f64| -> f32 {
+            match Pixel::new(u, v).to_index(w, h) {
+                Some((iu, iv)) => support.depth_at(iu, iv) - depth.at(iu, iv),
+                None => f32::NAN,
+            }
+        };
+        let inside = |u: f64, v: f64| {
+            u >= bounds.u0 as f64 + ws_margin
+                && v >= bounds.v0 as f64 + ws_margin
+                && u < bounds.u1 as f64 - ws_margin
+                && v < bounds.v1 as f64 - ws_margin
+                && Pixel::new(u, v)
+                    .to_index(w, h)
+                    .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv))
+        };
+        let free_at = |u: f64, v: f64| height(u, v).abs() <= p.free_tolerance_m as f32;
+        let edt = |u: f64, v: f64| -> f64 {
+            Pixel::new(u, v)
+                .to_index(w, h)
+                .map_or(0.0, |(iu, iv)| fs.distance[(iv * w + iu) as usize] as f64)
+        };
+        let finger = to_px(p.finger_half_m).max(1.0);
+        let palm = to_px(p.palm_half_length_m);
+        let corridor = to_px(p.corridor_half_width_m).max(1.0);
+        let push_px = to_px(p.push_distance_m);
+        let behind_px = to_px(p.max_behind_m).ceil() as i64;
+        let extent_px = to_px(p.max_extent_m).ceil() as i64;
+        let tip_limit = (p.push_height_m - 0.003) as f32;
+        let palm_limit = (p.push_height_m + p.palm_height_m - 0.005) as f32;
+        // The closed fingers at (u, v) reach push height, and the palm across `dir` clears.
+        let start_fits = |u: f64, v: f64, dir: (f64, f64)| -> bool {
+            if !inside(u, v) {
+                return false;
+            }
+            let perp = (-dir.1, dir.0);
+            let f = finger.ceil() as i64;
+            for a in -f..=f {
+                for b in -f..=f {
+                    let hh = height(
+                        u + a as f64 * dir.0 + b as f64 * perp.0,
+                        v + a as f64 * dir.1 + b as f64 * perp.1,
+                    );
+                    if hh.is_nan() || hh >= tip_limit {
+                        return false;
+                    }
+                }
+            }
+            let l = palm.ceil() as i64;
+            for b in -l..=l {
+                for a in [-1i64, 0, 1] {
+                    let hh = height(
+                        u + a as f64 * dir.0 + b as f64 * perp.0,
+                        v + a as f64 * dir.1 + b as f64 * perp.1,
+                    );
+                    // Unknown depth under the palm is not held against it (it is above the
+                    // fingers' own footprint, which must be known).
+                    if hh >= palm_limit {
+                        return false;
+                    }
+                }
+            }
+            true
+        };
+
+        let mut options = Vec::with_capacity(p.directions);
+        for d in 0..p.directions {
+            let th = d as f64 * std::f64::consts::TAU / p.directions as f64;
+            let dir = (th.cos(), th.sin());
+            let at = |t: f64| (from.u + t * dir.0, from.v + t * dir.1);
+            // Back edge: the first free pixel behind the origin.
+            let Some(back) = (1..=extent_px).map(|t| t as f64).find(|&t| {
+                let (u, v) = at(-t);
+                free_at(u, v)
+            }) else {
+                continue;
+            };
+            // Start: the first place behind the back edge where the fingers fit.
+            let start = (0..=behind_px)
+                .map(|t| back + finger + t as f64)
+                .find(|&t| {
+                    let (u, v) = at(-t);
+                    start_fits(u, v, dir)
+                });
+            // Front edge, then the free corridor ahead of it.
+            let Some(front) = (1..=extent_px).map(|t| t as f64).find(|&t| {
+                let (u, v) = at(t);
+                free_at(u, v)
+            }) else {
+                continue;
+            };
+            let mut travel = 0.0;
+            let t0 = front + corridor;
+            while travel < push_px {
+                let (u, v) = at(t0 + travel + 1.0);
+                if !inside(u, v) || edt(u, v) < corridor {
+                    break;
+                }
+                travel += 1.0;
+            }
+            options.push(Candidate {
+                dir,
+                back,
+                front,
+                start,
+                travel,
+            });
+        }
+        // Best: a safe start, then the longest corridor (capped at the push distance), then the
+        // nearest front edge (nothing touching the target ahead: the target leaves its
+        // neighbours instead of pushing them along), then the shortest way behind it; ties keep
+        // the first direction.
+        let best = options
+            .iter()
+            .copied()
+            .reduce(|a, b| {
+                let key = |c: &Candidate| (c.start.is_some(), c.travel.min(push_px));
+                let (ka, kb) = (key(&a), key(&b));
+                let better = (kb.0 && !ka.0)
+                    || (kb.0 == ka.0 && kb.1 > ka.1 + 0.5)
+                    || (kb.0 == ka.0
+                        && (kb.1 - ka.1).abs() <= 0.5
+                        && (b.front + b.back) < (a.front + a.back) - 0.5);
+                if better { b } else { a }
+            })
+            .ok_or(PushError::NoFreeSpace)?;
+        let safe = best.start.is_some() && best.travel >= 1.0;
+        let start_t = best.start.unwrap_or(best.back + finger);
+        let push_len = start_t - best.back + finger + best.travel.min(push_px).max(to_px(0.01));
+        let start = Pixel::new(from.u - start_t * best.dir.0, from.v - start_t * best.dir.1);
+        let mut len = push_len;
+        let end_at = |l: f64| Pixel::new(start.u + l * best.dir.0, start.v + l * best.dir.1);
+        while len > 0.0 && !inside(end_at(len).u, end_at(len).v) {
+            len -= 1.0;
+        }
+        let end = end_at(len.max(0.0));
+        let height_point = |px: &Pixel| -> Result<dispick_core::Point3<f64>, Error> {
+            let (iu, iv) = px
+                .to_index(w, h)
+                .ok_or(PushError::OriginOutside { u: px.u, v: px.v })?;
+            let bg = support.depth_at(iu, iv);
+            let bg = if bg.is_nan() { bg_s } else { bg };
+            k.deproject(px.u, px.v, bg as f64 - p.push_height_m)
+        };
+        let start_camera_m = height_point(&start)?;
+        let end_camera_m = height_point(&end)?;
+        Ok(PushPlan {
+            from,
+            start,
+            end,
+            freest: Pixel::new(fs.freest.0 as f64, fs.freest.1 as f64),
+            start_camera_m,
+            end_camera_m,
+            push_height_m: p.push_height_m,
+            length_m: (end_camera_m - start_camera_m).norm(),
+            safe,
+            freest_clearance_px: fs.clearance_px,
+            distance_map: p.keep_distance_map.then(|| Arc::new(fs.distance)),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dispick_core::{Background, CameraIntrinsics, DepthImage, RgbImage};
+
+    /// A 0.6 m top-down view (1 px ≈ 2 mm) with boxes 4 cm high at the given pixel squares.
+    fn scene(boxes: &[(u32, u32, u32, u32)]) -> RgbdFrame {
+        let (w, h) = (300u32, 300u32);
+        let k = CameraIntrinsics::new(300.0, 300.0, 149.5, 149.5, w, h).unwrap();
+        let mut z = vec![0.6f32; (w * h) as usize];
+        for &(u0, v0, u1, v1) in boxes {
+            for v in v0..v1 {
+                for u in u0..u1 {
+                    z[(v * w + u) as usize] = 0.56;
+                }
+            }
+        }
+        RgbdFrame::new(
+            RgbImage::new(w, h),
+            DepthImage::from_metres(w, h, z).unwrap(),
+            k,
+        )
+        .unwrap()
+        .with_background(Background::Constant(0.6))
+        .unwrap()
+    }
+
+    #[test]
+    fn pushes_the_target_away_from_its_neighbours_a_short_way() {
+        // Target at the centre, neighbours touching it on the left, above and below: the only
+        // free corridor is to the right (+u).
+        let f = scene(&[
+            (140, 140, 160, 160),
+            (115, 140, 140, 160),
+            (140, 115, 160, 140),
+            (140, 160, 160, 185),
+        ]);
+        let plan = SingulatingPush::default()
+            .plan(&f, Pixel::new(150.0, 150.0))
+            .unwrap();
+        let (du, dv) = (plan.end.u - plan.start.u, plan.end.v - plan.start.v);
+        let show = format!("{:?} -> {:?}, safe {}", plan.start, plan.end, plan.safe);
+        // Toward the free side (+u), within 45 degrees.
+        assert!(du > 0.0 && du > dv.abs(), "{show}");
+        // The fingers go down behind the target, on bare table.
+        assert!(plan.safe && plan.start.u < 140.0, "{show}");
+        // A short push: about the push distance plus the gap behind, not across the table.
+        assert!(plan.length_m < 0.15, "{}", plan.length_m);
+        assert!(plan.end.u > 150.0, "{show}");
+    }
+
+    #[test]
+    fn bad_parameters_and_origins_are_errors() {
+        let bad = SingulateParams {
+            directions: 2,
+            ..Default::default()
+        };
+        assert!(SingulatingPush::new(bad).is_err());
+        let nan = SingulateParams {
+            push_distance_m: f64::NAN,
+            ..Default::default()
+        };
+        assert!(SingulatingPush::new(nan).is_err());
+        let f = scene(&[(140, 140, 160, 160)]);
+        assert!(
+            SingulatingPush::default()
+                .plan(&f, Pixel::new(-5.0, 10.0))
+                .is_err()
+        );
+    }
+}
