@@ -58,12 +58,16 @@ impl Default for PolicyParams {
 
 impl PolicyParams {
     /// The improved rule of [`crate::Variant::DisperseGraspPlus`]: the paper's thresholds, plus
-    /// no repeat of a grasp that just failed on an unchanged scene and at most two consecutive
-    /// pushes that move nothing.
+    /// a candidate whose finger footprints are free (GDI ≥ 99 with the fitted screen) counts as
+    /// clear whatever its colour clutter, no repeat of a grasp that just failed on an unchanged
+    /// scene, and at most two consecutive pushes that move nothing. Why: over the logged
+    /// attempts the colour-only local clutter does not predict a failure (ROC AUC 0.41–0.43,
+    /// docs/EXPERIMENTS.md), while a blocked footprint is a collision by construction.
     pub fn improved() -> Self {
         PolicyParams {
             avoid_repeats: true,
             max_idle_pushes: 2,
+            clear_gdi: Some(99.0),
             ..Default::default()
         }
     }

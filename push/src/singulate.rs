@@ -247,6 +247,13 @@ impl PushPlanner for SingulatingPush {
             }) else {
                 continue;
             };
+            // The fallback start (no safe one) must still be a place the robot can reach.
+            if start.is_none() {
+                let (u, v) = at(-(back + finger));
+                if !inside(u, v) {
+                    continue;
+                }
+            }
             let mut travel = 0.0;
             let t0 = front + corridor;
             while travel < push_px {

@@ -56,6 +56,20 @@ pub fn bars(
     series: &[BarSeries<'_>],
     y_label: &str,
 ) -> DrawResult<()> {
+    bars_with_reference(path, title, labels, series, &[], y_label)
+}
+
+/// [`bars`] plus published reference values: `reference[series][label]`, drawn as a hollow
+/// black box over the bar it belongs to (a legend entry "paper" explains it). The legend sits
+/// above the bars (the y range leaves room for it).
+pub fn bars_with_reference(
+    path: &Path,
+    title: &str,
+    labels: &[String],
+    series: &[BarSeries<'_>],
+    reference: &[Vec<Option<f64>>],
+    y_label: &str,
+) -> DrawResult<()> {
     let text = font_available();
     let root = BitMapBackend::new(path, (960, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
@@ -64,9 +78,10 @@ pub fn bars(
     let ymax = series
         .iter()
         .flat_map(|(_, v)| v.iter().map(|x| x.2))
+        .chain(reference.iter().flatten().flatten().copied())
         .fold(0.0f64, f64::max)
         .max(1e-9)
-        * 1.1;
+        * 1.35;
     let mut b = ChartBuilder::on(&root);
     b.margin(20).x_label_area_size(40).y_label_area_size(60);
     if text {
@@ -108,10 +123,26 @@ pub fn bars(
                 PathElement::new(vec![(x, lo), (x, hi)], BLACK.stroke_width(2))
             }))
             .map_err(err)?;
+        if let Some(refs) = reference.get(j) {
+            let r = chart
+                .draw_series(refs.iter().enumerate().filter_map(|(i, v)| {
+                    let x0 = i as f64 - 0.4 + j as f64 * width;
+                    v.map(|v| {
+                        Rectangle::new([(x0, 0.0), (x0 + width * 0.9, v)], BLACK.stroke_width(2))
+                    })
+                }))
+                .map_err(err)?;
+            if text && j == 0 {
+                r.label("paper (outline)").legend(|(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], BLACK.stroke_width(2))
+                });
+            }
+        }
     }
     if text {
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(font(14))
@@ -200,8 +231,9 @@ pub fn heatmap(
     y_label: &str,
 ) -> DrawResult<()> {
     let text = font_available();
-    let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
+    let whole = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    whole.fill(&WHITE).map_err(err)?;
+    let (root, bar_area) = whole.split_horizontally(880);
     let (nx, ny) = (xs.len().max(1), ys.len().max(1));
     let mut b = ChartBuilder::on(&root);
     b.margin(20).x_label_area_size(50).y_label_area_size(70);
@@ -237,8 +269,11 @@ pub fn heatmap(
     let span = if hi > lo { hi - lo } else { 1.0 };
     for (r, row) in values.iter().enumerate() {
         for (c, &v) in row.iter().enumerate() {
-            let t = if v.is_finite() { (v - lo) / span } else { 0.0 };
-            let colour = HSLColor(0.66 * (1.0 - t), 0.8, 0.5);
+            let colour = if v.is_finite() {
+                viridis((v - lo) / span)
+            } else {
+                RGBColor(220, 220, 220)
+            };
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [
@@ -249,17 +284,77 @@ pub fn heatmap(
                 )))
                 .map_err(err)?;
             if text && v.is_finite() {
+                // Dark text on the light end of the map, light text on the dark end.
+                let ink = if (v - lo) / span > 0.6 {
+                    &BLACK
+                } else {
+                    &WHITE
+                };
                 chart
                     .draw_series(std::iter::once(Text::new(
                         format!("{:.0}", v * 100.0),
                         (c as f64 - 0.15, r as f64 + 0.1),
-                        font(16),
+                        font(16).color(ink),
                     )))
                     .map_err(err)?;
             }
         }
     }
-    root.present().map_err(err)
+    // The colour bar: the value scale of the map, in percent.
+    let mut cb = ChartBuilder::on(&bar_area);
+    cb.margin_top(60)
+        .margin_bottom(70)
+        .margin_right(50)
+        .y_label_area_size(45);
+    let mut bar = cb
+        .build_cartesian_2d(0f64..1.0, 100.0 * lo..100.0 * (lo + span))
+        .map_err(err)?;
+    let steps = 64;
+    bar.draw_series((0..steps).map(|k| {
+        let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
+        Rectangle::new(
+            [
+                (0.0, 100.0 * (lo + a * span)),
+                (1.0, 100.0 * (lo + b * span)),
+            ],
+            viridis(0.5 * (a + b)).filled(),
+        )
+    }))
+    .map_err(err)?;
+    if text {
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(6)
+            .y_label_formatter(&|y| format!("{y:.0} %"))
+            .label_style(font(12))
+            .draw()
+            .map_err(err)?;
+    }
+    whole.present().map_err(err)
+}
+
+/// The viridis colour map (perceptually uniform, readable in grey and by colour-blind readers),
+/// interpolated between five of its anchor colours; `t` in [0, 1].
+pub fn viridis(t: f64) -> RGBColor {
+    const ANCHORS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (ANCHORS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(ANCHORS.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    let mix = |p: f64, q: f64| (p + f * (q - p)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
 /// The label of the group or cell centred on integer `x` (empty between them): group i and cell

@@ -61,7 +61,7 @@ impl Experiment {
 }
 
 /// LCT values of the sweep, metres.
-pub const SWEEP_LCT_M: [f64; 4] = [0.015, 0.025, 0.035, 0.045];
+pub const SWEEP_LCT_M: [f64; 6] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065];
 /// HCT values of the sweep, metres.
 pub const SWEEP_HCT_M: [f64; 5] = [0.005, 0.01, 0.02, 0.03, 0.04];
 /// T_global values of the threshold sweep.
@@ -483,17 +483,33 @@ fn plot(e: Experiment, s: &Summary, out: &Path) -> Result<(), String> {
             .collect()
     };
     match e {
-        Experiment::Table => plots::bars(
-            &out.join("table1.png"),
-            "Table I: grasp success, multi-pick and GS without multi-picks (95 % CI)",
-            &labels,
-            &[
-                ("GS %", tri(|m| &m.gs)),
-                ("MPC %", tri(|m| &m.mpc)),
-                ("GS_wm %", tri(|m| &m.gs_wm)),
-            ],
-            "percent",
-        ),
+        Experiment::Table => {
+            // The paper's simulation results (Table I): GS, MPC, GS_wm per variant.
+            let paper = |label: &str| -> Option<[f64; 3]> {
+                match label {
+                    "baseline" => Some([75.2, 3.7, 71.5]),
+                    "grasp-optim" => Some([77.5, 3.5, 74.0]),
+                    "grasp-optim-adaptive" => Some([80.9, 1.9, 79.0]),
+                    "disperse-grasp" => Some([84.2, 0.4, 83.8]),
+                    _ => None,
+                }
+            };
+            let reference: Vec<Vec<Option<f64>>> = (0..3)
+                .map(|k| labels.iter().map(|l| paper(l).map(|p| p[k])).collect())
+                .collect();
+            plots::bars_with_reference(
+                &out.join("table1.png"),
+                "Table I: GS, MPC and GS_wm (95 % CI); outlines: the paper's simulation",
+                &labels,
+                &[
+                    ("GS %", tri(|m| &m.gs)),
+                    ("MPC %", tri(|m| &m.mpc)),
+                    ("GS_wm %", tri(|m| &m.gs_wm)),
+                ],
+                &reference,
+                "percent",
+            )
+        }
         Experiment::Singles => plots::bars(
             &out.join("singles.png"),
             "Isolated objects: first-grasp success (95 % CI)",
