@@ -276,6 +276,75 @@ mod tests {
             choose(&g, true, 4, 9.0, &[9.0], 7),
             (Choice::Grasp(0), Reason::GraspOnly)
         );
+        // The improved rule: a free footprint is clear whatever the colour clutter; repeats and
+        // idle pushes.
+        let q = PolicyParams {
+            t_global: 3.0,
+            t_local: 3.3,
+            ..PolicyParams::improved()
+        };
+        let x = RuleInput {
+            has_objects: true,
+            n_candidates: 4,
+            global: 5.0,
+            local: &[4.0, 3.4, 3.5],
+            gdi: &[90.0, 100.0, 80.0],
+            ..Default::default()
+        };
+        assert_eq!(choose_with(&q, &x), (Choice::Grasp(1), Reason::LocallyClear));
+        let blocked = RuleInput {
+            gdi: &[90.0, 95.0, 80.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &blocked),
+            (Choice::Push(Some(0)), Reason::AllCluttered)
+        );
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    idle_pushes: 2,
+                    ..blocked
+                }
+            ),
+            (Choice::Grasp(0), Reason::IdlePushes)
+        );
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    leading_repeats: 4,
+                    global: 1.0,
+                    ..x
+                }
+            ),
+            (Choice::Push(Some(0)), Reason::RepeatsOnly)
+        );
+        // The paper's rule ignores all of it.
+        assert_eq!(
+            choose_with(&p, &blocked),
+            (Choice::Push(Some(0)), Reason::AllCluttered)
+        );
+        assert_eq!(
+            choose_with(
+                &p,
+                &RuleInput {
+                    leading_repeats: 4,
+                    idle_pushes: 9,
+                    ..x
+                }
+            ),
+            (Choice::Push(Some(0)), Reason::AllCluttered)
+        );
+        assert!(
+            PolicyParams {
+                clear_gdi: Some(120.0),
+                ..q
+            }
+            .validate()
+            .is_err()
+        );
         assert_eq!(
             choose(&g, true, 0, 9.0, &[], 0),
             (Choice::Done, Reason::NoCandidateNoPush)

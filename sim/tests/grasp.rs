@@ -3,7 +3,9 @@
 mod common;
 
 use common::{grasp_across, scene_with};
-use dispick_sim::{Camera, Gripper, GripperParams, PushCommand, Scene, SceneParams, ycb_library};
+use dispick_sim::{
+    Camera, GraspCause, Gripper, GripperParams, PushCommand, Scene, SceneParams, ycb_library,
+};
 use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 
@@ -32,6 +34,8 @@ fn each_kind_alone_is_lifted() {
             out.robot_seconds
         );
         if out.success && out.lifted == vec![id] {
+            assert_eq!(out.cause, GraspCause::Success, "{}", spec.name);
+            assert!(out.between_plates.contains(&id), "{}", spec.name);
             ok += 1;
             assert_eq!(scene.object_count(), 0, "lifted objects are removed");
         } else {
@@ -65,6 +69,51 @@ fn empty_grasp_fails_cleanly() {
         "fingers close fully on nothing: {}",
         out.final_opening_m
     );
+    assert_eq!(out.cause, GraspCause::Missed);
+    assert!(out.between_plates.is_empty() && out.descent_contacts.is_empty());
+}
+
+#[test]
+fn landing_on_an_object_is_a_descent_collision() {
+    // A narrow grasp beside a standing wood block: one finger lands on its top face.
+    let camera = Camera::default();
+    let gripper = Gripper::new(GripperParams::default()).unwrap();
+    let lib = ycb_library();
+    let spec = Arc::new(lib.iter().find(|s| s.name == "wood_block").unwrap().clone());
+    let mut scene = Scene::new(SceneParams::default()).unwrap();
+    let id = scene
+        .add_object(spec, Isometry3::translation(0.0, 0.0, 0.1001))
+        .unwrap();
+    scene.settle(1.0, 0.005, 0.05).unwrap();
+    let top = scene.object_aabb(id).unwrap().1.z;
+    // Grasp point 1 cm beside the block's top edge, opening 2 cm: one finger lands on the top.
+    let pc = camera.world_to_camera(&Point3::new(0.0525, 0.0, top));
+    let cmd = dispick_sim::GraspCommand {
+        point_camera_m: pc,
+        angle_rad: 0.0,
+        opening_m: 0.02,
+    };
+    let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
+    assert_eq!(out.cause, GraspCause::DescentCollision, "{out:?}");
+    assert_eq!(out.descent_contacts, vec![id]);
+    assert!(out.tip_height_m > 0.5 * top, "{out:?}");
+}
+
+#[test]
+fn clearance_is_the_gap_between_objects() {
+    let lib = ycb_library();
+    let spec = Arc::new(lib.iter().find(|s| s.name == "foam_brick").unwrap().clone());
+    let mut scene = Scene::new(SceneParams::default()).unwrap();
+    // Bricks 50 mm wide along x, centres 80 mm apart: a 30 mm gap.
+    let a = scene
+        .add_object(spec.clone(), Isometry3::translation(-0.04, 0.0, 0.0252))
+        .unwrap();
+    assert_eq!(scene.clearance(a).unwrap(), None, "alone");
+    let _b = scene
+        .add_object(spec, Isometry3::translation(0.04, 0.0, 0.0252))
+        .unwrap();
+    let c = scene.clearance(a).unwrap().unwrap();
+    assert!((c - 0.03).abs() < 0.002, "clearance {c}");
 }
 
 #[test]
@@ -91,6 +140,7 @@ fn two_touching_boxes_are_a_multi_pick() {
     let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
     println!("{out:?}");
     assert!(out.success && out.multi_pick, "{out:?}");
+    assert_eq!(out.cause, GraspCause::MultiPick);
     let mut lifted = out.lifted.clone();
     lifted.sort();
     assert_eq!(lifted, vec![a, b]);

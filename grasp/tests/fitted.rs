@@ -1,0 +1,153 @@
+//! The gripper-consistent (fitted) screen on synthetic height fields: the opening fits the
+//! object, the finger footprints see neighbours the paper's GDI would miss, the palm rejects
+//! rectangles under a tall neighbour, and missing depth is never a grasp centre.
+
+use dispick_core::{
+    Background, CameraIntrinsics, DepthImage, GraspCandidate, GraspPlanner, PlanContext, RgbImage,
+    RgbdFrame,
+};
+use dispick_grasp::{FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
+
+const W: u32 = 320;
+const H: u32 = 240;
+const TABLE: f32 = 0.6;
+// f = 300 px at 0.6 m: 500 px per metre on the table, 1 px = 2 mm.
+
+fn frame(boxes: &[(u32, u32, u32, u32, f32)], holes: &[(u32, u32, u32, u32)]) -> RgbdFrame {
+    let mut z = vec![TABLE; (W * H) as usize];
+    for &(u0, v0, u1, v1, height) in boxes {
+        for v in v0..v1 {
+            for u in u0..u1 {
+                let d = &mut z[(v * W + u) as usize];
+                *d = d.min(TABLE - height);
+            }
+        }
+    }
+    for &(u0, v0, u1, v1) in holes {
+        for v in v0..v1 {
+            for u in u0..u1 {
+                z[(v * W + u) as usize] = f32::NAN;
+            }
+        }
+    }
+    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
+    RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap()
+}
+
+fn fitted() -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(FittedScreen::default()),
+        hct_m: 0.005,
+        k_policy: KPolicy::Fixed(1),
+        ..GdiParams::default()
+    })
+    .unwrap()
+}
+
+fn plan(p: &GdiPlanner, f: &RgbdFrame) -> Vec<GraspCandidate> {
+    p.plan(f, &PlanContext { k: 1, seed: 3 }).unwrap()
+}
+
+#[test]
+fn the_opening_fits_the_object_and_the_centre_its_middle() {
+    // A 4 cm wide (20 px), 16 cm long, 5 cm tall bar alone on the table.
+    let f = frame(&[(150, 80, 170, 160, 0.05)], &[]);
+    let c = plan(&fitted(), &f);
+    let best = &c[0];
+    // Across the bar: 0.04 m at the top surface (0.55 m: 1 px = 1.83 mm) plus 2 x 8 mm.
+    assert!(
+        (best.opening_m - 0.056).abs() < 0.006,
+        "opening {} m",
+        best.opening_m
+    );
+    assert!(best.opening_m < 0.15, "never the full opening on a small object");
+    assert_eq!(best.gdi, 100.0);
+    // The closing axis is across the bar (along u) and the centre in the bar's middle.
+    assert!(best.angle_rad.cos().abs() > 0.9, "angle {}", best.angle_rad);
+    assert!((best.center.u - 159.5).abs() < 1.5, "{:?}", best.center);
+    assert!((best.center.v - 119.5).abs() < 3.0, "{:?}", best.center);
+}
+
+#[test]
+fn a_neighbour_inside_the_fingertip_depth_blocks_a_footprint() {
+    // The bar of the first test with a 3.5 cm tall neighbour 6 px (12 mm) to its left: 1.5 cm
+    // below the bar's top (the paper's GDI with HCT 1 cm calls it free) but above the fingertips,
+    // which go 3 cm below the bar's top.
+    let alone = frame(&[(150, 80, 170, 160, 0.05)], &[]);
+    let crowded = frame(
+        &[(150, 80, 170, 160, 0.05), (120, 80, 144, 160, 0.035)],
+        &[],
+    );
+    let across = |c: &[GraspCandidate]| {
+        c.iter()
+            .find(|c| c.angle_rad.cos().abs() > 0.9)
+            .map(|c| c.gdi)
+    };
+    assert_eq!(across(&plan(&fitted(), &alone)), Some(100.0));
+    let g = across(&plan(&fitted(), &crowded));
+    assert!(g.is_none_or(|g| g < 100.0), "GDI {g:?} with a neighbour under a finger");
+}
+
+#[test]
+fn a_tall_neighbour_under_the_palm_rejects_the_rectangle() {
+    // A 2 cm cube with a 20 cm tall box 4 cm away along u: the palm (0.05 m above the
+    // fingertips, spanning the full opening) would hit the box for a grasp closing along u.
+    let f = frame(&[(155, 115, 165, 125, 0.02), (185, 60, 215, 180, 0.20)], &[]);
+    let two = GdiPlanner::new(GdiParams {
+        k_policy: KPolicy::Fixed(2),
+        ..*fitted().params()
+    })
+    .unwrap();
+    let c = two.plan(&f, &PlanContext { k: 2, seed: 3 }).unwrap();
+    assert!(
+        c.iter()
+            .filter(|c| (c.center.u - 160.0).abs() < 8.0)
+            .all(|c| c.angle_rad.cos().abs() < 0.9),
+        "{c:?}"
+    );
+}
+
+#[test]
+fn missing_depth_is_never_a_grasp_centre_nor_free() {
+    // The bar with a hole punched in its middle, and a hole where the left finger would go.
+    let f = frame(&[(150, 80, 170, 160, 0.05)], &[(155, 115, 165, 125)]);
+    for c in plan(&fitted(), &f) {
+        let (u, v) = (c.center.u.round() as u32, c.center.v.round() as u32);
+        assert!(f.depth().get(u, v).is_some(), "centre on a hole: {c:?}");
+    }
+    let f = frame(&[(150, 80, 170, 160, 0.05)], &[(138, 100, 148, 140)]);
+    let c = plan(&fitted(), &f);
+    let across = c.iter().find(|c| c.angle_rad.cos().abs() > 0.9);
+    assert!(across.is_none_or(|c| c.gdi < 100.0), "{across:?}");
+}
+
+#[test]
+fn bad_fitted_parameters_are_rejected() {
+    for s in [
+        FittedScreen {
+            grasp_depth_m: f64::NAN,
+            ..Default::default()
+        },
+        FittedScreen {
+            clearance_m: -0.01,
+            ..Default::default()
+        },
+        FittedScreen {
+            max_palm_hit: 2.0,
+            ..Default::default()
+        },
+    ] {
+        let p = GdiParams {
+            screen: Screen::Fitted(s),
+            ..GdiParams::default()
+        };
+        assert!(GdiPlanner::new(p).is_err(), "{s:?}");
+    }
+}
