@@ -430,7 +430,7 @@ impl Picker {
         };
 
         let gdi: Vec<f64> = candidates[..n_local].iter().map(|c| c.gdi).collect();
-        let (choice, reason) = choose_with(
+        let (choice, mut reason) = choose_with(
             &self.params,
             &RuleInput {
                 has_objects: area_fraction > 0.0,
@@ -453,12 +453,27 @@ impl Picker {
             Choice::Push(from) => {
                 let t = Instant::now();
                 let origin = match from {
-                    Some(i) => candidates[i].center,
-                    None => self.object_pixel(frame)?,
+                    Some(i) => Ok(candidates[i].center),
+                    None => self.object_pixel(frame),
                 };
-                let plan = self.push.plan(frame, origin)?;
+                let plan = origin.and_then(|o| self.push.plan(frame, o));
                 timing.push_ms = ms(t);
-                (Decision::Push(plan), from)
+                match plan {
+                    Ok(plan) => (Decision::Push(plan), from),
+                    // No push can be planned (no free space, an origin the push planner refuses,
+                    // objects too low for its mask): grasp the best candidate instead, or stop
+                    // when there is none — never end the run on a push that cannot be planned.
+                    Err(_) if !candidates.is_empty() => {
+                        reason = Reason::PushUnplannable;
+                        self.pending_grasp = Some(candidates[0].clone());
+                        (Decision::Grasp(candidates[0].clone()), Some(0))
+                    }
+                    Err(Error::EmptyScene(_)) => {
+                        reason = Reason::PushUnplannable;
+                        (Decision::Done, None)
+                    }
+                    Err(e) => return Err(e),
+                }
             }
         };
         timing.total_ms = ms(t0);

@@ -127,6 +127,9 @@ pub enum Reason {
     RepeatsOnly,
     /// The last pushes moved nothing: grasp the best candidate rather than push again.
     IdlePushes,
+    /// The rule chose a push but none could be planned: the best candidate instead (or stop when
+    /// there is none).
+    PushUnplannable,
 }
 
 /// What the rule decided.
@@ -291,7 +294,10 @@ mod tests {
             gdi: &[90.0, 100.0, 80.0],
             ..Default::default()
         };
-        assert_eq!(choose_with(&q, &x), (Choice::Grasp(1), Reason::LocallyClear));
+        assert_eq!(
+            choose_with(&q, &x),
+            (Choice::Grasp(1), Reason::LocallyClear)
+        );
         let blocked = RuleInput {
             gdi: &[90.0, 95.0, 80.0],
             ..x

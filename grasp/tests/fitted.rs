@@ -67,7 +67,10 @@ fn the_opening_fits_the_object_and_the_centre_its_middle() {
         "opening {} m",
         best.opening_m
     );
-    assert!(best.opening_m < 0.15, "never the full opening on a small object");
+    assert!(
+        best.opening_m < 0.15,
+        "never the full opening on a small object"
+    );
     assert_eq!(best.gdi, 100.0);
     // The closing axis is across the bar (along u) and the centre in the bar's middle.
     assert!(best.angle_rad.cos().abs() > 0.9, "angle {}", best.angle_rad);
@@ -92,14 +95,20 @@ fn a_neighbour_inside_the_fingertip_depth_blocks_a_footprint() {
     };
     assert_eq!(across(&plan(&fitted(), &alone)), Some(100.0));
     let g = across(&plan(&fitted(), &crowded));
-    assert!(g.is_none_or(|g| g < 100.0), "GDI {g:?} with a neighbour under a finger");
+    assert!(
+        g.is_none_or(|g| g < 100.0),
+        "GDI {g:?} with a neighbour under a finger"
+    );
 }
 
 #[test]
 fn a_tall_neighbour_under_the_palm_rejects_the_rectangle() {
     // A 2 cm cube with a 20 cm tall box 4 cm away along u: the palm (0.05 m above the
     // fingertips, spanning the full opening) would hit the box for a grasp closing along u.
-    let f = frame(&[(155, 115, 165, 125, 0.02), (185, 60, 215, 180, 0.20)], &[]);
+    let f = frame(
+        &[(155, 115, 165, 125, 0.02), (185, 60, 215, 180, 0.20)],
+        &[],
+    );
     let two = GdiPlanner::new(GdiParams {
         k_policy: KPolicy::Fixed(2),
         ..*fitted().params()

@@ -275,20 +275,27 @@ impl PushPlanner for SingulatingPush {
         // nearest front edge (nothing touching the target ahead: the target leaves its
         // neighbours instead of pushing them along), then the shortest way behind it; ties keep
         // the first direction.
-        let best = options
-            .iter()
-            .copied()
-            .reduce(|a, b| {
-                let key = |c: &Candidate| (c.start.is_some(), c.travel.min(push_px));
-                let (ka, kb) = (key(&a), key(&b));
-                let better = (kb.0 && !ka.0)
-                    || (kb.0 == ka.0 && kb.1 > ka.1 + 0.5)
-                    || (kb.0 == ka.0
-                        && (kb.1 - ka.1).abs() <= 0.5
-                        && (b.front + b.back) < (a.front + a.back) - 0.5);
-                if better { b } else { a }
-            })
-            .ok_or(PushError::NoFreeSpace)?;
+        let best = options.iter().copied().reduce(|a, b| {
+            let key = |c: &Candidate| (c.start.is_some(), c.travel.min(push_px));
+            let (ka, kb) = (key(&a), key(&b));
+            let better = (kb.0 && !ka.0)
+                || (kb.0 == ka.0 && kb.1 > ka.1 + 0.5)
+                || (kb.0 == ka.0
+                    && (kb.1 - ka.1).abs() <= 0.5
+                    && (b.front + b.back) < (a.front + a.back) - 0.5);
+            if better { b } else { a }
+        });
+        let Some(best) = best else {
+            // No direction has both edges of the target in reach: the paper's push toward the
+            // freest point, with the same height and free-space tolerance.
+            return crate::FreestPointPush::new(crate::PushParams {
+                free_tolerance_m: p.free_tolerance_m,
+                push_height_m: p.push_height_m,
+                keep_distance_map: p.keep_distance_map,
+                ..Default::default()
+            })?
+            .plan(frame, from);
+        };
         let safe = best.start.is_some() && best.travel >= 1.0;
         let start_t = best.start.unwrap_or(best.back + finger);
         let push_len = start_t - best.back + finger + best.travel.min(push_px).max(to_px(0.01));
