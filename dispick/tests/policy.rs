@@ -325,3 +325,79 @@ fn every_variant_decides_on_every_shared_frame() {
         }
     }
 }
+
+/// A push planner that can never plan (no free space anywhere).
+struct NoPush;
+
+impl dispick::core::PushPlanner for NoPush {
+    fn plan(&self, _: &RgbdFrame, _: Pixel) -> Result<dispick::core::PushPlan> {
+        Err(dispick::core::Error::EmptyScene("no free space".into()))
+    }
+}
+
+#[test]
+fn a_push_that_cannot_be_planned_grasps_instead() {
+    let p = PolicyParams {
+        t_global: 3.0,
+        t_local: 3.0,
+        ..Default::default()
+    };
+    let mut pk = Picker::builder()
+        .clutter_model(ConstClutter {
+            base: 4.0,
+            hot: None,
+        })
+        .grasp_planner(Fixed(cands()))
+        .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+        .push_planner(NoPush)
+        .policy(p)
+        .build()
+        .unwrap();
+    let (d, t) = pk.decide_traced(&scene(true)).unwrap();
+    assert_eq!(t.reason, Reason::PushUnplannable);
+    assert!(matches!(d, Decision::Grasp(g) if g.center == Pixel::new(30.0, 30.0)));
+}
+
+#[test]
+fn a_grasp_that_just_failed_is_not_repeated_on_the_unchanged_scene() {
+    let p = PolicyParams {
+        t_global: 100.0,
+        ..PolicyParams::improved()
+    };
+    let mut pk = picker(
+        ConstClutter {
+            base: 2.0,
+            hot: None,
+        },
+        cands(),
+        p,
+    );
+    let f = scene(true);
+    let (d, _) = pk.decide_traced(&f).unwrap();
+    assert!(matches!(&d, Decision::Grasp(g) if g.center == Pixel::new(30.0, 30.0)));
+    pk.report(&Outcome::GraspFailed);
+    // Same scene: the failed candidate goes to the end, the next one is grasped.
+    let (d, t) = pk.decide_traced(&f).unwrap();
+    assert_eq!(t.repeats_demoted, 1);
+    assert!(
+        matches!(&d, Decision::Grasp(g) if g.center == Pixel::new(50.0, 40.0)),
+        "{d:?}"
+    );
+    // The paper's rule tries the same grasp again.
+    let mut paper = picker(
+        ConstClutter {
+            base: 2.0,
+            hot: None,
+        },
+        cands(),
+        PolicyParams {
+            t_global: 100.0,
+            ..Default::default()
+        },
+    );
+    paper.decide_traced(&f).unwrap();
+    paper.report(&Outcome::GraspFailed);
+    let (d, t) = paper.decide_traced(&f).unwrap();
+    assert_eq!(t.repeats_demoted, 0);
+    assert!(matches!(&d, Decision::Grasp(g) if g.center == Pixel::new(30.0, 30.0)));
+}

@@ -505,46 +505,46 @@ impl Gripper {
         }
     }
 
+    /// Every contact of the gripper with something else during the last step: (impulse, the
+    /// other collider).
+    fn contacts<'a>(
+        &self,
+        scene: &'a Scene,
+        g: &'a GripperBodies,
+    ) -> impl Iterator<Item = (f64, ColliderHandle)> + 'a {
+        g.colliders.iter().flat_map(move |c| {
+            scene
+                .world
+                .narrow_phase
+                .contact_pairs_with(*c)
+                .filter_map(move |pair| {
+                    let other = if pair.collider1 == *c {
+                        pair.collider2
+                    } else {
+                        pair.collider1
+                    };
+                    (!g.colliders.contains(&other))
+                        .then(|| (pair.total_impulse_magnitude() as f64, other))
+                })
+        })
+    }
+
     /// Sum of the contact forces (N) between the gripper and everything else during the last step.
     fn contact_force(&self, scene: &Scene, g: &GripperBodies) -> f64 {
         let dt = scene.params().physics.dt;
-        let mut total = 0.0;
-        for c in &g.colliders {
-            for pair in scene.world.narrow_phase.contact_pairs_with(*c) {
-                let other = if pair.collider1 == *c {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                if g.colliders.contains(&other) {
-                    continue;
-                }
-                total += pair.total_impulse_magnitude() as f64 / dt;
-            }
-        }
-        total
+        self.contacts(scene, g).map(|(i, _)| i / dt).sum()
     }
 
     /// Objects (id order) in contact with the gripper during the last step.
     fn contact_objects(&self, scene: &Scene, g: &GripperBodies) -> Vec<ObjectId> {
-        let mut ids = Vec::new();
-        for c in &g.colliders {
-            for pair in scene.world.narrow_phase.contact_pairs_with(*c) {
-                let other = if pair.collider1 == *c {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                if pair.total_impulse_magnitude() <= 0.0 {
-                    continue;
-                }
-                if let Some(col) = scene.world.colliders.get(other)
-                    && col.user_data < (1u128 << 64)
-                {
-                    ids.push(ObjectId(col.user_data as u32));
-                }
-            }
-        }
+        let mut ids: Vec<ObjectId> = self
+            .contacts(scene, g)
+            .filter(|(i, _)| *i > 0.0)
+            .filter_map(|(_, other)| {
+                let col = scene.world.colliders.get(other)?;
+                (col.user_data < (1u128 << 64)).then_some(ObjectId(col.user_data as u32))
+            })
+            .collect();
         ids.sort();
         ids.dedup();
         ids

@@ -122,19 +122,12 @@ pub fn run_heap(
 ) -> Result<Vec<TrialRecord>, String> {
     let mut records = Vec::new();
     if let Err(HeapError::Sim(msg)) = try_heap(picker, setup, labels, on_step, &mut records) {
-        let seed = heap_seed(labels.base_seed, labels.heap);
         records.push(TrialRecord {
-            experiment: labels.experiment.clone(),
-            config: labels.config.clone(),
-            protocol: setup.protocol.name().into(),
-            base_seed: labels.base_seed,
-            heap: labels.heap,
-            heap_seed: seed,
             heap_objects: records.first().map_or(0, |r| r.heap_objects),
             action_index: records.len(),
             action: "error".into(),
             reason: msg,
-            ..Default::default()
+            ..heap_record(setup, labels)
         });
     } else if records.is_empty() {
         return Err(format!("heap {}: no record", labels.heap));
@@ -185,15 +178,9 @@ fn try_heap(
     if n0 == 0 {
         // Every object of the pile ended outside the workspace: an empty heap, logged as such.
         records.push(TrialRecord {
-            experiment: labels.experiment.clone(),
-            config: labels.config.clone(),
-            protocol: setup.protocol.name().into(),
-            base_seed: labels.base_seed,
-            heap: labels.heap,
-            heap_seed: seed,
             action: "done".into(),
             reason: "empty_heap".into(),
-            ..Default::default()
+            ..heap_record(setup, labels)
         });
         return Ok(());
     }
@@ -223,12 +210,6 @@ fn try_heap(
             Decision::Done => None,
         };
         let mut rec = TrialRecord {
-            experiment: labels.experiment.clone(),
-            config: labels.config.clone(),
-            protocol: setup.protocol.name().into(),
-            base_seed: labels.base_seed,
-            heap: labels.heap,
-            heap_seed: seed,
             heap_objects: n0,
             action_index: records.len(),
             action: decision.kind().into(),
@@ -247,7 +228,7 @@ fn try_heap(
             target: target_id.and_then(|id| kind_of(&scene, id)),
             gdi: chosen.map(|c| c.gdi),
             gdi_plus: chosen.map(|c| c.gdi_plus),
-            ..Default::default()
+            ..heap_record(setup, labels)
         };
         match &decision {
             Decision::Grasp(c) => {
@@ -347,6 +328,19 @@ fn try_heap(
         scene.remove_lost();
     }
     Ok(())
+}
+
+/// A record with the heap's labels filled in and everything else empty.
+fn heap_record(setup: &HeapSetup, labels: &HeapLabels) -> TrialRecord {
+    TrialRecord {
+        experiment: labels.experiment.clone(),
+        config: labels.config.clone(),
+        protocol: setup.protocol.name().into(),
+        base_seed: labels.base_seed,
+        heap: labels.heap,
+        heap_seed: heap_seed(labels.base_seed, labels.heap),
+        ..Default::default()
+    }
 }
 
 /// The kind (library name) of a scene object.
