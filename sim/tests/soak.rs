@@ -1,0 +1,258 @@
+//! Soak test of the simulator: many seeded random actions on random heaps, checking after every
+//! action that no state is NaN, no object moves faster than 10 m/s, and every object that left the
+//! scene is accounted for (lifted or reported lost by the action that lost it).
+//!
+//! `cargo test -p dispick-sim --test soak` runs [`DEFAULT_ACTIONS`] actions; set
+//! `DISPICK_SOAK_ACTIONS=10000` for the full figure recorded in docs/RELIABILITY.md.
+
+use dispick_sim::{
+    GraspCommand, ObjectId, PileParams, PushCommand, SimConfig, SimError, Simulation,
+};
+use nalgebra::Point3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeSet;
+
+/// Actions of a plain `cargo test`.
+const DEFAULT_ACTIONS: usize = 60;
+/// Speed above which an object counts as exploding (also the scene's health limit).
+const MAX_SPEED_M_S: f64 = 10.0;
+/// A new heap is dropped after this many actions, or when fewer than two objects are left.
+const ACTIONS_PER_HEAP: usize = 25;
+
+fn actions_wanted() -> usize {
+    std::env::var("DISPICK_SOAK_ACTIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(DEFAULT_ACTIONS)
+}
+
+/// What the soak counted.
+#[derive(Debug, Default)]
+struct Tally {
+    actions: usize,
+    grasps: usize,
+    pushes: usize,
+    hostile: usize,
+    refused: usize,
+    lifted: usize,
+    lost: usize,
+    heaps: usize,
+    max_speed: f64,
+}
+
+/// Ids of the objects in the scene.
+fn ids(sim: &Simulation) -> BTreeSet<ObjectId> {
+    sim.scene().object_ids().into_iter().collect()
+}
+
+/// Checks the state between actions: finite poses, speeds under the limit, nothing lost.
+fn check_state(sim: &Simulation, t: &mut Tally, when: &str) {
+    let scene = sim.scene();
+    for id in scene.object_ids() {
+        let pose = scene.object_pose(id).expect("listed object has a pose");
+        let v = pose.translation.vector;
+        assert!(
+            v.iter().all(|x| x.is_finite()) && pose.rotation.coords.iter().all(|x| x.is_finite()),
+            "{when}: object {id} has a non-finite pose {pose:?}"
+        );
+        let (lin, ang) = scene.object_speed(id).expect("listed object has a speed");
+        assert!(
+            lin.is_finite() && ang.is_finite(),
+            "{when}: object {id} speed {lin} {ang}"
+        );
+        assert!(
+            lin <= MAX_SPEED_M_S,
+            "{when}: object {id} moves at {lin} m/s"
+        );
+        t.max_speed = t.max_speed.max(lin);
+        assert!(
+            !scene.is_lost(id).expect("listed object"),
+            "{when}: object {id} is lost but still in the scene (lost without being reported)"
+        );
+    }
+}
+
+/// A grasp aimed at a random object (centre of its bounding box top, random angle and opening).
+fn grasp_at_object(sim: &Simulation, rng: &mut ChaCha8Rng) -> Option<GraspCommand> {
+    let ids = sim.scene().object_ids();
+    let id = ids[rng.gen_range(0..ids.len())];
+    let (_, hi) = sim.scene().object_aabb(id).ok()?;
+    let c = sim.scene().object_centre(id).ok()?;
+    let target = Point3::new(
+        c.x + rng.gen_range(-0.01..0.01),
+        c.y + rng.gen_range(-0.01..0.01),
+        hi.z,
+    );
+    Some(GraspCommand {
+        point_camera_m: sim.camera().world_to_camera(&target),
+        angle_rad: rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+        opening_m: rng.gen_range(0.01..0.12),
+    })
+}
+
+/// A push through a random object toward a random direction.
+fn push_through_object(sim: &Simulation, rng: &mut ChaCha8Rng) -> Option<PushCommand> {
+    let ids = sim.scene().object_ids();
+    let id = ids[rng.gen_range(0..ids.len())];
+    let c = sim.scene().object_centre(id).ok()?;
+    let dir = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
+    let len = rng.gen_range(0.05..0.2);
+    let back = rng.gen_range(0.04..0.1);
+    let s = Point3::new(c.x - back * dir.cos(), c.y - back * dir.sin(), 0.0);
+    let e = Point3::new(s.x + len * dir.cos(), s.y + len * dir.sin(), 0.0);
+    Some(PushCommand {
+        start_camera_m: sim.camera().world_to_camera(&s),
+        end_camera_m: sim.camera().world_to_camera(&e),
+        push_height_m: rng.gen_range(0.005..0.04),
+    })
+}
+
+/// Commands a careless planner could send: points off the table, far above or below it, zero or
+/// huge openings, long pushes. The simulator must refuse them (`InvalidAction`) or execute them
+/// without blowing up.
+fn hostile(sim: &Simulation, rng: &mut ChaCha8Rng) -> Result<(), GraspCommand> {
+    let far = |rng: &mut ChaCha8Rng| -> f64 {
+        match rng.gen_range(0..3) {
+            0 => rng.gen_range(-0.3..0.3),
+            1 => rng.gen_range(-2.0..2.0),
+            _ => rng.gen_range(-0.02..0.02),
+        }
+    };
+    let p = Point3::new(far(rng), far(rng), rng.gen_range(-0.1..0.6));
+    Err(GraspCommand {
+        point_camera_m: sim.camera().world_to_camera(&p),
+        angle_rad: rng.gen_range(-10.0..10.0),
+        opening_m: if rng.gen_bool(0.3) {
+            0.0
+        } else {
+            rng.gen_range(0.0..1.0)
+        },
+    })
+}
+
+/// Runs `n` actions from `seed` and returns the tally; panics on the first violation.
+fn soak(n: usize, seed: u64) -> Tally {
+    let config = SimConfig {
+        pile: PileParams {
+            count_min: 4,
+            count_max: 12,
+            ..PileParams::default()
+        },
+        ..SimConfig::default()
+    };
+    assert!(
+        config.scene.physics.max_speed_m_s <= MAX_SPEED_M_S,
+        "the scene's health check must trip at or below the soak's speed limit"
+    );
+    let mut sim = Simulation::new(config).expect("default simulation");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut t = Tally::default();
+    let mut on_heap = usize::MAX;
+    let mut heap = 0u64;
+    while t.actions < n {
+        if on_heap >= ACTIONS_PER_HEAP || sim.objects_left() < 2 {
+            let report = sim
+                .new_heap(seed, heap)
+                .unwrap_or_else(|e| panic!("heap {heap}: {e}"));
+            assert!(
+                !report.placed.is_empty(),
+                "heap {heap} placed nothing: {report:?}"
+            );
+            heap += 1;
+            t.heaps += 1;
+            on_heap = 0;
+            check_state(&sim, &mut t, &format!("heap {heap} after dropping"));
+        }
+        let before = ids(&sim);
+        let when = format!("action {} (heap {}, #{on_heap})", t.actions, heap - 1);
+        let kind = rng.gen_range(0..10);
+        let (gone_lifted, gone_lost): (Vec<ObjectId>, Vec<ObjectId>) = if kind < 6 {
+            t.grasps += 1;
+            let Some(cmd) = grasp_at_object(&sim, &mut rng) else {
+                continue;
+            };
+            let out = sim
+                .grasp_command(&cmd)
+                .unwrap_or_else(|e| panic!("{when}: grasp {cmd:?}: {e}"));
+            assert!(out.sim_seconds.is_finite() && out.robot_seconds.is_finite());
+            assert_eq!(out.success, !out.lifted.is_empty(), "{when}");
+            (out.lifted, out.lost)
+        } else if kind < 9 {
+            t.pushes += 1;
+            let Some(cmd) = push_through_object(&sim, &mut rng) else {
+                continue;
+            };
+            let out = sim
+                .push_command(&cmd)
+                .unwrap_or_else(|e| panic!("{when}: push {cmd:?}: {e}"));
+            assert!(
+                out.displacements.iter().all(|(_, d)| d.is_finite()),
+                "{when}: {out:?}"
+            );
+            if out.blocked {
+                assert!(out.lost.is_empty(), "{when}: a blocked push lost {out:?}");
+            }
+            (Vec::new(), out.lost)
+        } else {
+            t.hostile += 1;
+            let cmd = hostile(&sim, &mut rng).unwrap_err();
+            match sim.grasp_command(&cmd) {
+                Ok(out) => (out.lifted, out.lost),
+                Err(SimError::InvalidAction(_)) => {
+                    t.refused += 1;
+                    (Vec::new(), Vec::new())
+                }
+                Err(e) => panic!("{when}: hostile grasp {cmd:?}: {e}"),
+            }
+        };
+        let after = ids(&sim);
+        let gone: BTreeSet<ObjectId> = before.difference(&after).copied().collect();
+        let reported: BTreeSet<ObjectId> = gone_lifted.iter().chain(&gone_lost).copied().collect();
+        assert_eq!(
+            reported.len(),
+            gone_lifted.len() + gone_lost.len(),
+            "{when}: an object is reported both lifted and lost"
+        );
+        assert_eq!(
+            gone, reported,
+            "{when}: objects that left the scene are not the lifted + lost ones"
+        );
+        assert!(after.is_subset(&before), "{when}: an object appeared");
+        check_state(&sim, &mut t, &when);
+        // Left alone, a settled heap must stay on the table.
+        sim.scene_mut()
+            .step_n(10)
+            .unwrap_or_else(|e| panic!("{when}: idle steps: {e}"));
+        assert_eq!(ids(&sim), after, "{when}: idle steps removed an object");
+        check_state(&sim, &mut t, &format!("{when}, idle"));
+        t.lifted += gone_lifted.len();
+        t.lost += gone_lost.len();
+        t.actions += 1;
+        on_heap += 1;
+    }
+    t
+}
+
+#[test]
+fn random_actions_keep_the_simulation_sane() {
+    let n = actions_wanted();
+    let t0 = std::time::Instant::now();
+    let t = soak(n, 20261216);
+    println!(
+        "soak: {} actions ({} grasps, {} pushes, {} hostile of which {} refused) on {} heaps, \
+         {} lifted, {} lost (reported), max object speed between actions {:.3} m/s, {:.1} s",
+        t.actions,
+        t.grasps,
+        t.pushes,
+        t.hostile,
+        t.refused,
+        t.heaps,
+        t.lifted,
+        t.lost,
+        t.max_speed,
+        t0.elapsed().as_secs_f64()
+    );
+    assert_eq!(t.actions, n);
+    assert!(t.lifted > 0, "no grasp ever lifted anything: {t:?}");
+}
