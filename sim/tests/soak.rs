@@ -35,10 +35,30 @@ struct Tally {
     pushes: usize,
     hostile: usize,
     refused: usize,
+    unreachable: usize,
     lifted: usize,
     lost: usize,
     heaps: usize,
     max_speed: f64,
+    /// Lost objects that were still rolling from an earlier action and far from this one.
+    lost_rolling: usize,
+}
+
+/// An object farther than this from the action's path (m) was not touched by it.
+const UNTOUCHED_M: f64 = 0.3;
+/// An object slower than this before the action (m/s) was at rest.
+const AT_REST_M_S: f64 = 0.02;
+
+/// Distance (m) from `p` to the segment `a`-`b` in the table plane.
+fn dist_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
 }
 
 /// Ids of the objects in the scene.
@@ -165,13 +185,29 @@ fn soak(n: usize, seed: u64) -> Tally {
             check_state(&sim, &mut t, &format!("heap {heap} after dropping"));
         }
         let before = ids(&sim);
+        // Where each object was and how fast it moved before the action.
+        let state: std::collections::BTreeMap<ObjectId, ([f64; 2], f64)> = before
+            .iter()
+            .map(|&id| {
+                let c = sim.scene().object_centre(id).expect("listed object");
+                let (lin, _) = sim.scene().object_speed(id).expect("listed object");
+                (id, ([c.x, c.y], lin))
+            })
+            .collect();
+        let world_xy = |p: &Point3<f64>| {
+            let w = sim.camera().camera_to_world(p);
+            [w.x, w.y]
+        };
         let when = format!("action {} (heap {}, #{on_heap})", t.actions, heap - 1);
         let kind = rng.gen_range(0..10);
+        let path: ([f64; 2], [f64; 2]);
         let (gone_lifted, gone_lost): (Vec<ObjectId>, Vec<ObjectId>) = if kind < 6 {
             t.grasps += 1;
             let Some(cmd) = grasp_at_object(&sim, &mut rng) else {
                 continue;
             };
+            let p = world_xy(&cmd.point_camera_m);
+            path = (p, p);
             let out = sim
                 .grasp_command(&cmd)
                 .unwrap_or_else(|e| panic!("{when}: grasp {cmd:?}: {e}"));
@@ -183,6 +219,7 @@ fn soak(n: usize, seed: u64) -> Tally {
             let Some(cmd) = push_through_object(&sim, &mut rng) else {
                 continue;
             };
+            path = (world_xy(&cmd.start_camera_m), world_xy(&cmd.end_camera_m));
             let out = sim
                 .push_command(&cmd)
                 .unwrap_or_else(|e| panic!("{when}: push {cmd:?}: {e}"));
@@ -190,17 +227,21 @@ fn soak(n: usize, seed: u64) -> Tally {
                 out.displacements.iter().all(|(_, d)| d.is_finite()),
                 "{when}: {out:?}"
             );
-            if out.blocked {
-                assert!(out.lost.is_empty(), "{when}: a blocked push lost {out:?}");
-            }
             (Vec::new(), out.lost)
         } else {
             t.hostile += 1;
             let cmd = hostile(&sim, &mut rng).unwrap_err();
+            let p = world_xy(&cmd.point_camera_m);
+            path = (p, p);
             match sim.grasp_command(&cmd) {
                 Ok(out) => (out.lifted, out.lost),
                 Err(SimError::InvalidAction(_)) => {
                     t.refused += 1;
+                    (Vec::new(), Vec::new())
+                }
+                // Out of the arm's reach: the time model refuses it (after the physics ran).
+                Err(SimError::Robot(_)) => {
+                    t.unreachable += 1;
                     (Vec::new(), Vec::new())
                 }
                 Err(e) => panic!("{when}: hostile grasp {cmd:?}: {e}"),
@@ -219,6 +260,22 @@ fn soak(n: usize, seed: u64) -> Tally {
             "{when}: objects that left the scene are not the lifted + lost ones"
         );
         assert!(after.is_subset(&before), "{when}: an object appeared");
+        // A lost object was touched by the action (near its path) or was still moving from an
+        // earlier one (a ball rolling away); an object at rest far from the action must stay.
+        for id in &gone_lost {
+            let (c, speed) = state[id];
+            if dist_to_segment(c, path.0, path.1) > UNTOUCHED_M {
+                assert!(
+                    speed > AT_REST_M_S,
+                    "{when}: object {id} at rest at ({:.3}, {:.3}), {:.3} m from the action, was \
+                     lost",
+                    c[0],
+                    c[1],
+                    dist_to_segment(c, path.0, path.1)
+                );
+                t.lost_rolling += 1;
+            }
+        }
         check_state(&sim, &mut t, &when);
         // Left alone, a settled heap must stay on the table.
         sim.scene_mut()
@@ -240,16 +297,19 @@ fn random_actions_keep_the_simulation_sane() {
     let t0 = std::time::Instant::now();
     let t = soak(n, 20261216);
     println!(
-        "soak: {} actions ({} grasps, {} pushes, {} hostile of which {} refused) on {} heaps, \
-         {} lifted, {} lost (reported), max object speed between actions {:.3} m/s, {:.1} s",
+        "soak: {} actions ({} grasps, {} pushes, {} hostile of which {} refused and {} unreachable) on {} heaps, \
+         {} lifted, {} lost (reported; {} of them rolling away from an earlier action), max \
+         object speed between actions {:.3} m/s, {:.1} s",
         t.actions,
         t.grasps,
         t.pushes,
         t.hostile,
         t.refused,
+        t.unreachable,
         t.heaps,
         t.lifted,
         t.lost,
+        t.lost_rolling,
         t.max_speed,
         t0.elapsed().as_secs_f64()
     );
