@@ -11,7 +11,8 @@ use std::path::Path;
 /// The pixel convention is (u, v) = (column, row) with the origin at the top-left corner and
 /// pixel centres at integer coordinates. The camera frame has x to the right (+u), y down (+v) and
 /// z forward (depth). Every constructor validates: focal lengths finite and positive, principal
-/// point finite and inside the image, size non-zero.
+/// point finite and inside the image, size non-zero and within [`crate::MAX_IMAGE_SIDE`] and
+/// [`crate::MAX_IMAGE_PIXELS`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CameraIntrinsics {
     /// Focal length along u, pixels.
@@ -75,6 +76,8 @@ impl CameraIntrinsics {
                 self.width, self.height
             ));
         }
+        crate::io::check_image_size(self.width as u64, self.height as u64, "image size")
+            .map_err(Error::InvalidIntrinsics)?;
         for (name, f) in [("fx", self.fx), ("fy", self.fy)] {
             if !f.is_finite() || f <= 0.0 {
                 return bad(format!("{name} = {f} must be finite and positive"));
@@ -188,11 +191,17 @@ impl CameraIntrinsics {
         Self::parse_json(s, Path::new("<camera.json>"))
     }
 
-    /// Reads a `camera.json` file (see [`CameraIntrinsics::from_json_str`]).
+    /// Reads a `camera.json` file (see [`CameraIntrinsics::from_json_str`]; at most
+    /// [`crate::MAX_TEXT_FILE_BYTES`]).
     pub fn from_json_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let s = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let s = crate::io::read_text_capped(path, "camera.json")?;
         Self::parse_json(&s, path)
+    }
+
+    /// Parses camera.json text, naming `path` in errors.
+    pub fn from_json_str_at(s: &str, path: impl AsRef<Path>) -> Result<Self> {
+        Self::parse_json(s, path.as_ref())
     }
 
     fn parse_json(s: &str, path: &Path) -> Result<Self> {

@@ -174,41 +174,97 @@ impl DepthImage {
     }
 
     /// Loads a `.npy` array of shape (height, width), float32 or float64, **in metres**
-    /// (0 or NaN = missing).
+    /// (0 or NaN = missing). A uint16 array needs its unit: use [`DepthImage::load`] with a
+    /// scale.
     pub fn load_npy(path: impl AsRef<Path>) -> Result<Self> {
+        Self::load_npy_scaled(path, None)
+    }
+
+    /// Loads a depth file by its extension — `.npy` (float32, float64 or uint16) or a 16-bit
+    /// `.png` — under the one depth-scale rule: **stored value x scale = metres**. `scale` is
+    /// metres per stored unit (resolve it with [`DepthUnits::scale`]); `None` means "the format's
+    /// own unit", which exists only for a float `.npy` (metres, scale 1); a uint16 `.npy` or a
+    /// PNG without a scale is an error. A scale that is 0, negative or not finite is an error.
+    pub fn load(path: impl AsRef<Path>, scale: Option<f64>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        let arr: ndarray::Array2<f32> = match ndarray_npy::ReadNpyExt::read_npy(&bytes[..]) {
-            Ok(a) => a,
-            Err(_) => {
-                let a: ndarray::Array2<f64> = ndarray_npy::ReadNpyExt::read_npy(&bytes[..])
-                    .map_err(|e| {
-                        Error::format(
-                            path,
-                            format!("not a 2-D float32/float64 .npy depth array: {e}"),
-                        )
-                    })?;
-                a.mapv(|x| x as f32)
+        match DepthFormat::from_path(path)? {
+            DepthFormat::Npy => Self::load_npy_scaled(path, scale),
+            DepthFormat::Png => {
+                let s = scale.ok_or_else(|| {
+                    Error::format(
+                        path,
+                        "a 16-bit depth PNG has no unit: give its depth scale (metres per unit, \
+                         0.001 for millimetres) explicitly or as `depth_scale` in camera.json",
+                    )
+                })?;
+                Self::load_png_u16(path, s)
+            }
+        }
+    }
+
+    /// Loads a `.npy` depth array, values times `scale` (metres per stored unit; `None` = 1 for a
+    /// float array, required for uint16). The shape in the header is checked against the file
+    /// length and [`crate::MAX_IMAGE_PIXELS`] before anything is allocated for it.
+    pub fn load_npy_scaled(path: impl AsRef<Path>, scale: Option<f64>) -> Result<Self> {
+        let path = path.as_ref();
+        if let Some(s) = scale {
+            check_depth_scale(s, "depth scale").map_err(|m| Error::format(path, m))?;
+        }
+        // A file larger than the largest accepted array is refused before it is read.
+        let cap = (crate::npy::MAX_NPY_HEADER_BYTES as u64) + 12 + 8 * crate::io::MAX_IMAGE_PIXELS;
+        let bytes = crate::io::read_capped(path, cap, ".npy depth file")?;
+        Self::from_npy_bytes(&bytes, scale, path)
+    }
+
+    /// Decodes `.npy` bytes (as [`DepthImage::load_npy_scaled`]); `label` names the source in
+    /// errors.
+    pub fn from_npy_bytes(
+        bytes: &[u8],
+        scale: Option<f64>,
+        label: impl AsRef<Path>,
+    ) -> Result<Self> {
+        let path = label.as_ref();
+        let header = crate::npy::parse_header(bytes).map_err(|m| Error::format(path, m))?;
+        let scale = match scale {
+            Some(s) => check_depth_scale(s, "depth scale").map_err(|m| Error::format(path, m))?,
+            None if header.dtype.is_float() => 1.0,
+            None => {
+                return Err(Error::format(
+                    path,
+                    "a uint16 .npy depth has no unit: give its depth scale (metres per unit) \
+                     explicitly or as `depth_scale` in camera.json",
+                ));
             }
         };
-        let (h, w) = arr.dim();
-        if h == 0 || w == 0 {
-            return Err(Error::format(path, "depth array is empty"));
-        }
-        let data: Vec<f32> = arr.iter().copied().collect();
-        Self::from_metres(w as u32, h as u32, data).map_err(|e| Error::format(path, e.to_string()))
+        let values = crate::npy::read_values(bytes, &header);
+        let (h, w) = header.shape;
+        let data: Vec<f32> = values.into_iter().map(|x| (x * scale) as f32).collect();
+        Self::from_metres(w, h, data).map_err(|e| Error::format(path, e.to_string()))
     }
 
     /// Loads a 16-bit single-channel PNG whose integer value times `metres_per_unit` is the depth in
     /// metres (use [`REALSENSE_METRES_PER_UNIT`] = 0.001 for RealSense captures); 0 = missing.
+    /// The image size is read from the header and checked against the caps before decoding.
     pub fn load_png_u16(path: impl AsRef<Path>, metres_per_unit: f64) -> Result<Self> {
         let path = path.as_ref();
+        let bytes = crate::io::read_capped(path, crate::io::MAX_IMAGE_FILE_BYTES, "depth PNG")?;
+        Self::from_png_bytes(&bytes, metres_per_unit, path)
+    }
+
+    /// Decodes 16-bit PNG bytes (as [`DepthImage::load_png_u16`]); `label` names the source in
+    /// errors.
+    pub fn from_png_bytes(
+        bytes: &[u8],
+        metres_per_unit: f64,
+        label: impl AsRef<Path>,
+    ) -> Result<Self> {
+        let path = label.as_ref();
         if !metres_per_unit.is_finite() || metres_per_unit <= 0.0 {
             return Err(Error::InvalidParameter(format!(
                 "depth scale {metres_per_unit} m/unit must be finite and positive"
             )));
         }
-        let img = crate::io::open_image(path)?;
+        let img = crate::io::decode_checked(path, bytes, "depth PNG", None)?;
         let luma = match img {
             image::DynamicImage::ImageLuma16(l) => l,
             other => {
@@ -276,6 +332,119 @@ impl DepthImage {
         let f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
         ndarray_npy::WriteNpyExt::write_npy(&arr, std::io::BufWriter::new(f))
             .map_err(|e| Error::format(path, e.to_string()))
+    }
+}
+
+/// The two depth file formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthFormat {
+    /// A `.npy` array (float32 / float64 / uint16).
+    Npy,
+    /// A 16-bit single-channel `.png`.
+    Png,
+}
+
+impl DepthFormat {
+    /// The format named by the file's extension (`.npy` or `.png`, any case).
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        match ext.as_str() {
+            "npy" => Ok(DepthFormat::Npy),
+            "png" => Ok(DepthFormat::Png),
+            _ => Err(Error::format(
+                path,
+                "unknown depth format: expected a .npy array or a 16-bit .png",
+            )),
+        }
+    }
+}
+
+/// Checks a depth scale (metres per stored unit): finite and positive. `what` names its source
+/// in the message. Returns the scale.
+pub fn check_depth_scale(scale: f64, what: &str) -> std::result::Result<f64, String> {
+    if scale.is_finite() && scale > 0.0 {
+        Ok(scale)
+    } else {
+        Err(format!("{what} {scale} m/unit must be finite and positive"))
+    }
+}
+
+/// The depth-unit fields of a `camera.json`: `depth_scale` (metres per stored unit) and
+/// `depth_units` (`"m"`, `"mm"`, `"cm"`).
+///
+/// **The one depth-scale rule** (for `.npy` and `.png` alike): *stored value x scale = metres*,
+/// and the scale is, in order of precedence,
+/// 1. the one given explicitly (`--depth-scale`),
+/// 2. `depth_scale` in camera.json,
+/// 3. the factor of `depth_units` in camera.json (m = 1, cm = 0.01, mm = 0.001),
+/// 4. the file format's own unit: metres for a float `.npy`; a uint16 `.npy` and a 16-bit PNG
+///    have none, so one of the above is then required.
+///
+/// Every scale given anywhere must be finite and positive (0 and NaN are errors even when a
+/// higher-precedence scale overrides them), and `depth_scale` and `depth_units` must agree when
+/// both are present.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DepthUnits {
+    /// `depth_scale`, metres per stored unit (checked finite and positive).
+    pub depth_scale: Option<f64>,
+    /// `depth_units` as its factor, metres per stored unit.
+    pub units_factor: Option<f64>,
+}
+
+impl DepthUnits {
+    /// Reads the depth-unit fields of camera.json text (`path` names it in errors).
+    pub fn from_json_str(text: &str, path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let v: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| Error::format(path, format!("not JSON: {e}")))?;
+        let depth_scale = match v.get("depth_scale") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(x) => {
+                let s = x
+                    .as_f64()
+                    .ok_or_else(|| Error::format(path, "`depth_scale` must be a number"))?;
+                Some(check_depth_scale(s, "`depth_scale`").map_err(|m| Error::format(path, m))?)
+            }
+        };
+        let units_factor = match v.get("depth_units") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(serde_json::Value::String(u)) => Some(match u.as_str() {
+                "m" => 1.0,
+                "cm" => 0.01,
+                "mm" => 0.001,
+                _ => {
+                    return Err(Error::format(
+                        path,
+                        format!("`depth_units` = {u:?}: expected \"m\", \"cm\" or \"mm\""),
+                    ));
+                }
+            }),
+            Some(_) => return Err(Error::format(path, "`depth_units` must be a string")),
+        };
+        if let (Some(s), Some(f)) = (depth_scale, units_factor)
+            && (s - f).abs() > 1e-9 * f
+        {
+            return Err(Error::format(
+                path,
+                format!("`depth_scale` = {s} m/unit contradicts `depth_units` ({f} m/unit)"),
+            ));
+        }
+        Ok(DepthUnits {
+            depth_scale,
+            units_factor,
+        })
+    }
+
+    /// The scale of the rule on the type: `explicit` (checked), else camera.json's. `None` means
+    /// "the format's own unit" (see [`DepthImage::load`]).
+    pub fn scale(&self, explicit: Option<f64>) -> std::result::Result<Option<f64>, String> {
+        if let Some(s) = explicit {
+            return check_depth_scale(s, "--depth-scale").map(Some);
+        }
+        Ok(self.depth_scale.or(self.units_factor))
     }
 }
 

@@ -383,70 +383,43 @@ impl RgbdFrame {
         Ok(m)
     }
 
-    /// Reads a frame from a folder holding `color.png` (or `color.jpg`), `depth.npy` (float metres)
-    /// or `depth.png` (16-bit; its scale in metres per unit must be given as `depth_scale` in
-    /// camera.json), and `camera.json`.
+    /// Reads a frame from a folder holding `color.png` (or `color.jpg`), `depth.npy` or
+    /// `depth.png`, and `camera.json`. The depth unit follows the one rule of
+    /// [`crate::DepthUnits`]: a float `.npy` is in metres unless camera.json gives `depth_scale`
+    /// or `depth_units`; a 16-bit PNG (or a uint16 `.npy`) needs one of them.
     pub fn load_dir(dir: impl AsRef<Path>) -> Result<Self> {
         Self::load_dir_with_depth_scale(dir, None)
     }
 
-    /// As [`RgbdFrame::load_dir`], with the scale of a `depth.png` given explicitly (metres per
-    /// unit); it overrides camera.json's `depth_scale`.
+    /// As [`RgbdFrame::load_dir`], with the depth scale (metres per stored unit) given explicitly;
+    /// it overrides camera.json's `depth_scale` / `depth_units`, for `.npy` and `.png` alike.
+    /// Sizes are checked before anything large is decoded: the colour image's header against
+    /// camera.json, the depth header against the file length and [`crate::MAX_IMAGE_PIXELS`].
     pub fn load_dir_with_depth_scale(
         dir: impl AsRef<Path>,
         depth_scale_m_per_unit: Option<f64>,
     ) -> Result<Self> {
         let dir = dir.as_ref();
         let cam_path = dir.join("camera.json");
-        let intrinsics = CameraIntrinsics::from_json_file(&cam_path)?;
-        let meta = DepthMeta::read(&cam_path)?;
+        let text = crate::io::read_text_capped(&cam_path, "camera.json")?;
+        let intrinsics = CameraIntrinsics::from_json_str_at(&text, &cam_path)?;
+        let units = crate::DepthUnits::from_json_str(&text, &cam_path)?;
+        let scale = units
+            .scale(depth_scale_m_per_unit)
+            .map_err(Error::InvalidParameter)?;
         let color = ["color.png", "color.jpg", "color.jpeg"]
             .iter()
             .map(|n| dir.join(n))
             .find(|p| p.exists())
             .ok_or_else(|| Error::format(dir, "no color.png or color.jpg in the folder"))?;
-        let rgb = crate::io::load_rgb(&color)?;
-        let npy = dir.join("depth.npy");
-        let png = dir.join("depth.png");
-        let depth = if npy.exists() {
-            if let Some(u) = &meta.depth_units
-                && u != "m"
-            {
-                return Err(Error::format(
-                    &cam_path,
-                    format!("depth_units = {u:?}: depth.npy must be in metres (\"m\")"),
-                ));
-            }
-            DepthImage::load_npy(&npy)?
-        } else if png.exists() {
-            let scale = depth_scale_m_per_unit.or(meta.depth_scale).ok_or_else(|| {
-                Error::format(
-                    &png,
-                    "a 16-bit depth PNG needs its unit: give `depth_scale` (metres per unit, \
-                     0.001 for RealSense) in camera.json or explicitly",
-                )
-            })?;
-            DepthImage::load_png_u16(&png, scale)?
-        } else {
-            return Err(Error::format(
-                dir,
-                "no depth.npy or depth.png in the folder",
-            ));
-        };
+        let rgb = crate::io::load_rgb_sized(&color, Some((intrinsics.width, intrinsics.height)))?;
+        let depth_path = ["depth.npy", "depth.png"]
+            .iter()
+            .map(|n| dir.join(n))
+            .find(|p| p.exists())
+            .ok_or_else(|| Error::format(dir, "no depth.npy or depth.png in the folder"))?;
+        let depth = DepthImage::load(&depth_path, scale)?;
         Self::new(rgb, depth, intrinsics).map_err(|e| Error::format(dir, e.to_string()))
-    }
-}
-
-#[derive(Deserialize, Default)]
-struct DepthMeta {
-    depth_units: Option<String>,
-    depth_scale: Option<f64>,
-}
-
-impl DepthMeta {
-    fn read(path: &Path) -> Result<Self> {
-        let s = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        serde_json::from_str(&s).map_err(|e| Error::format(path, e.to_string()))
     }
 }
 

@@ -35,18 +35,26 @@ mod error;
 mod frame;
 mod geometry;
 mod io;
+mod npy;
 mod traits;
 mod types;
 
 pub use camera::CameraIntrinsics;
 pub use clutter_map::{ClutterComponents, ClutterMap};
-pub use depth::{DepthImage, DepthStats, REALSENSE_METRES_PER_UNIT, median_in_place};
+pub use depth::{
+    DepthFormat, DepthImage, DepthStats, DepthUnits, REALSENSE_METRES_PER_UNIT, check_depth_scale,
+    median_in_place,
+};
 pub use error::{Error, Result};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};
 pub use image::RgbImage;
-pub use io::load_rgb;
+pub use io::{
+    MAX_IMAGE_FILE_BYTES, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, MAX_TEXT_FILE_BYTES, check_image_size,
+    decode_rgb, image_dimensions, load_rgb, load_rgb_sized, read_capped, read_text_capped,
+};
 pub use nalgebra::{Isometry3, Point3, Vector3};
+pub use npy::MAX_NPY_HEADER_BYTES;
 pub use traits::{
     ClutterModel, DEFAULT_OBJECT_HEIGHT_M, GraspPlanner, ObjectCountEstimator, Policy, PushPlanner,
 };
