@@ -277,11 +277,25 @@ fn soak(n: usize, seed: u64) -> Tally {
             }
         }
         check_state(&sim, &mut t, &when);
-        // Left alone, a settled heap must stay on the table.
+        // Left alone, objects at rest stay on the table; one still rolling from the action may
+        // roll off (it is then removed as the next action would).
+        let speeds: std::collections::BTreeMap<ObjectId, f64> = after
+            .iter()
+            .map(|&id| (id, sim.scene().object_speed(id).expect("listed object").0))
+            .collect();
         sim.scene_mut()
             .step_n(10)
             .unwrap_or_else(|e| panic!("{when}: idle steps: {e}"));
         assert_eq!(ids(&sim), after, "{when}: idle steps removed an object");
+        for id in sim.scene().lost_objects() {
+            assert!(
+                speeds[&id] > AT_REST_M_S,
+                "{when}: object {id} at rest ({:.4} m/s) was lost while nothing acted",
+                speeds[&id]
+            );
+            t.lost_rolling += 1;
+        }
+        sim.scene_mut().remove_lost();
         check_state(&sim, &mut t, &format!("{when}, idle"));
         t.lifted += gone_lifted.len();
         t.lost += gone_lost.len();
