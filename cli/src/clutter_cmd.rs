@@ -13,7 +13,7 @@ use std::time::Instant;
     about = "Feature Congestion clutter of a colour image, as JSON (global score, size, time)"
 )]
 pub struct ClutterArgs {
-    /// Colour image (PNG or JPEG).
+    /// Colour image (PNG or JPEG, at most 4096x4096 pixels).
     #[arg(value_name = "IMAGE.png")]
     pub image: PathBuf,
     /// Write the per-pixel map as a float32 (height, width) .npy.
@@ -45,6 +45,15 @@ pub struct ClutterDocument {
 /// the document.
 pub fn run(args: &ClutterArgs) -> CliResult<ClutterDocument> {
     let path = &args.image;
+    let mut outputs: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(p) = &args.npy {
+        outputs.push(("--npy", p));
+    }
+    if let Some(p) = &args.png {
+        outputs.push(("--png", p));
+    }
+    output::check_outputs(&outputs, &[path.as_path()])?;
+    // The image size is checked against dispick-core's caps from the header, before decoding.
     let rgb = dispick::core::load_rgb(path).map_err(|e| CliError::from_core(path, e))?;
     let fc = FeatureCongestion::new(FcParams::default())
         .map_err(|e| CliError::option("clutter parameters", e))?;

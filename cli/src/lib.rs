@@ -3,6 +3,7 @@
 //! The `dispick` command-line tool, and the functions behind it so that tests and other programs
 //! can call them:
 //!
+//! - [`cli`]: the argument parser and dispatch of the binary;
 //! - [`plan`]: `dispick plan` — one grasp / push / done decision on an RGB-D frame (a folder like
 //!   `../shared/data/rgbd/<scene>/`, or `--color --depth --camera`), printed as a JSON document,
 //!   with an optional overlay picture ([`overlay`]);
@@ -10,7 +11,9 @@
 //! - [`experiment`]: `dispick demo`, `dispick experiment`, `dispick merge`, `dispick fit-k` —
 //!   the simulated heaps, the paper's experiments and the VGN protocol;
 //! - [`font`]: a 5x7 bitmap font for the overlay captions;
-//! - [`output`]: all-or-nothing file output (temporary file + rename);
+//! - [`output`]: all-or-nothing file output (temporary file + rename, symbolic links followed,
+//!   devices and FIFOs written into, outputs that are inputs refused);
+//! - [`limits`]: the documented bounds of option and parameter-file values;
 //! - [`errors`]: one-line errors naming the file, exit code 2 on bad input.
 //!
 //! ```
@@ -37,10 +40,12 @@
 //! Not for: driving a robot or a camera; the library API of the algorithms is the `dispick`
 //! facade crate.
 
+pub mod cli;
 pub mod clutter_cmd;
 pub mod errors;
 pub mod experiment;
 pub mod font;
+pub mod limits;
 pub mod output;
 pub mod overlay;
 pub mod plan;

@@ -4,8 +4,8 @@
 use crate::errors::{CliError, CliResult};
 use crate::output;
 use dispick::core::{
-    Background, CameraIntrinsics, Decision, DepthImage, GraspCandidate, PixelRect, PushPlan,
-    RgbImage, RgbdFrame, Workspace,
+    Background, CameraIntrinsics, Decision, DepthImage, DepthUnits, GraspCandidate, PixelRect,
+    PushPlan, RgbImage, RgbdFrame, Workspace,
 };
 use dispick::grasp::{GdiParams, GdiPlanner, KPolicy};
 use dispick::push::{FreestPointPush, PushParams};
@@ -35,8 +35,9 @@ pub struct PlanArgs {
     /// Depth: a float .npy in metres, or a 16-bit .png (needs --depth-scale).
     #[arg(long, value_name = "D.npy|D.png", required_unless_present = "dir")]
     pub depth: Option<PathBuf>,
-    /// Metres per depth unit (0.001 for millimetre PNGs); required for a depth PNG unless
-    /// camera.json has `depth_scale`; multiplies a .npy when given.
+    /// Metres per stored depth unit, for .npy and .png alike (0.001 for millimetres); overrides
+    /// camera.json's `depth_scale`/`depth_units`; a float .npy defaults to metres, a PNG needs a
+    /// scale from here or camera.json. Must be finite and positive.
     #[arg(long, value_name = "M_PER_UNIT")]
     pub depth_scale: Option<f64>,
     /// camera.json with fx, fy, cx, cy, width, height.
@@ -88,92 +89,34 @@ pub struct LoadedFrame {
     pub load_ms: f64,
 }
 
-/// Fields of camera.json beyond the intrinsics.
-struct DepthMeta {
-    units: Option<String>,
-    scale: Option<f64>,
-}
-
-fn read_depth_meta(path: &Path) -> CliResult<DepthMeta> {
-    let s = std::fs::read_to_string(path)
-        .map_err(|e| CliError::file(path, crate::errors::io_message(&e)))?;
-    let v: Value =
-        serde_json::from_str(&s).map_err(|e| CliError::file(path, format!("not JSON: {e}")))?;
-    let units = match v.get("depth_units") {
-        None | Some(Value::Null) => None,
-        Some(Value::String(s)) => Some(s.clone()),
-        Some(_) => return Err(CliError::file(path, "`depth_units` must be a string")),
-    };
-    let scale = match v.get("depth_scale") {
-        None | Some(Value::Null) => None,
-        Some(x) => Some(
-            x.as_f64()
-                .ok_or_else(|| CliError::file(path, "`depth_scale` must be a number"))?,
-        ),
-    };
-    Ok(DepthMeta { units, scale })
-}
-
-fn check_scale(scale: f64, opt: &str) -> CliResult<f64> {
-    if scale.is_finite() && scale > 0.0 {
-        Ok(scale)
-    } else {
-        Err(CliError::option(
-            opt,
-            format!("depth scale {scale} m/unit must be finite and positive"),
-        ))
-    }
-}
-
-/// Loads a depth file: `.npy` (metres, or units times `scale` when given) or a 16-bit `.png`
-/// (units times the scale, which is then required).
+/// Loads a depth file (`.npy` or 16-bit `.png`) under the one depth-scale rule of
+/// [`dispick::core::DepthUnits`]: stored value x scale = metres, the scale being `--depth-scale`,
+/// else camera.json's `depth_scale` / `depth_units`, else metres for a float `.npy` (a PNG then
+/// needs one). `units` are camera.json's fields.
 pub fn load_depth(
     path: &Path,
-    scale: Option<f64>,
+    explicit_scale: Option<f64>,
     camera: &Path,
-    meta_units: Option<&str>,
+    units: &DepthUnits,
 ) -> CliResult<DepthImage> {
     if !path.exists() {
         return Err(CliError::file(path, "no such file"));
     }
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
-        "npy" => {
-            let d = DepthImage::load_npy(path).map_err(|e| CliError::from_core(path, e))?;
-            match (scale, meta_units) {
-                (Some(s), _) => {
-                    let data: Vec<f32> = d.data().iter().map(|&x| (x as f64 * s) as f32).collect();
-                    DepthImage::from_metres(d.width(), d.height(), data)
-                        .map_err(|e| CliError::from_core(path, e))
-                }
-                (None, Some(u)) if u != "m" => Err(CliError::file(
-                    camera,
-                    format!(
-                        "depth_units = {u:?}: a .npy depth is read in metres; give --depth-scale \
-                         (metres per unit)"
-                    ),
-                )),
-                (None, _) => Ok(d),
-            }
+    let scale = units
+        .scale(explicit_scale)
+        .map_err(|m| CliError::option("--depth-scale", m))?;
+    DepthImage::load(path, scale).map_err(|e| match e {
+        dispick::core::Error::Format { path: p, message } if message.contains("has no unit") => {
+            CliError::file(
+                p,
+                format!(
+                    "{message} (--depth-scale, or `depth_scale` in {})",
+                    camera.display()
+                ),
+            )
         }
-        "png" => {
-            let s = scale.ok_or_else(|| {
-                CliError::file(
-                    path,
-                    "a depth PNG has no unit: give --depth-scale (metres per unit, 0.001 for \
-                     millimetres) or `depth_scale` in camera.json",
-                )
-            })?;
-            DepthImage::load_png_u16(path, s).map_err(|e| CliError::from_core(path, e))
-        }
-        _ => Err(CliError::file(
-            path,
-            "unknown depth format: expected a float .npy in metres or a 16-bit .png",
-        )),
-    }
+        other => CliError::from_core(path, other),
+    })
 }
 
 fn check_size(
@@ -230,6 +173,7 @@ fn parse_background(
     k: &CameraIntrinsics,
     scale: Option<f64>,
     camera: &Path,
+    units: &DepthUnits,
 ) -> CliResult<Background> {
     if s == "plane" {
         return Ok(Background::default());
@@ -244,7 +188,13 @@ fn parse_background(
         return Ok(Background::Constant(z));
     }
     let path = Path::new(s);
-    let d = load_depth(path, scale, camera, None)?;
+    if !path.exists() {
+        return Err(CliError::option(
+            "--background",
+            format!("{s:?} is neither `plane`, a distance in metres, nor an existing depth file"),
+        ));
+    }
+    let d = load_depth(path, scale, camera, units)?;
     check_size(path, "background depth", (d.width(), d.height()), camera, k)?;
     if d.stats().is_none() {
         return Err(CliError::file(path, "background depth has no valid pixel"));
@@ -294,34 +244,21 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
     if !camera.exists() {
         return Err(CliError::file(&camera, "no such file"));
     }
-    let k =
-        CameraIntrinsics::from_json_file(&camera).map_err(|e| CliError::from_core(&camera, e))?;
-    let meta = read_depth_meta(&camera)?;
-    let scale = match args.depth_scale {
-        Some(s) => Some(check_scale(s, "--depth-scale")?),
-        None => match meta.scale {
-            Some(s)
-                if depth
-                    .extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("png")) =>
-            {
-                Some(
-                    check_scale(s, "depth_scale")
-                        .map_err(|_| CliError::file(&camera, "`depth_scale` must be positive"))?,
-                )
-            }
-            _ => None,
-        },
-    };
-    let rgb: RgbImage =
-        dispick::core::load_rgb(&color).map_err(|e| CliError::from_core(&color, e))?;
-    check_size(&color, "colour image", rgb.dimensions(), &camera, &k)?;
-    let d = load_depth(&depth, scale, &camera, meta.units.as_deref())?;
+    let text = dispick::core::read_text_capped(&camera, "camera.json")
+        .map_err(|e| CliError::from_core(&camera, e))?;
+    let k = CameraIntrinsics::from_json_str_at(&text, &camera)
+        .map_err(|e| CliError::from_core(&camera, e))?;
+    let units =
+        DepthUnits::from_json_str(&text, &camera).map_err(|e| CliError::from_core(&camera, e))?;
+    // The colour header is checked against camera.json before the pixels are decoded.
+    let rgb: RgbImage = dispick::core::load_rgb_sized(&color, Some((k.width, k.height)))
+        .map_err(|e| CliError::from_core(&color, e))?;
+    let d = load_depth(&depth, args.depth_scale, &camera, &units)?;
     check_size(&depth, "depth image", (d.width(), d.height()), &camera, &k)?;
     if d.stats().is_none() {
         return Err(CliError::file(&depth, "depth image has no valid pixel"));
     }
-    let background = parse_background(&args.background, &k, args.depth_scale, &camera)?;
+    let background = parse_background(&args.background, &k, args.depth_scale, &camera, &units)?;
     let mut frame = RgbdFrame::new(rgb, d, k)
         .map_err(|e| CliError::file(&color, e))?
         .with_background(background)
@@ -405,8 +342,20 @@ pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliRe
     let Some(path) = config else {
         return Picker::variant(variant, seed).map_err(|e| CliError::option("--variant", e));
     };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::file(path, crate::errors::io_message(&e)))?;
+    let text = dispick::core::read_text_capped(path, "parameter file")
+        .map_err(|e| CliError::from_core(path, e))?;
+    build_picker_from_str(variant, seed, &text, path)
+}
+
+/// Builds the picker of `variant` with the overrides of `params.toml` text (`path` names it in
+/// errors): unknown tables and keys, wrong types, values the libraries reject and values outside
+/// the bounds of [`crate::limits::check_params`] are errors.
+pub fn build_picker_from_str(
+    variant: Variant,
+    seed: u64,
+    text: &str,
+    path: &Path,
+) -> CliResult<Picker> {
     let doc: toml::Table = toml::from_str(&text)
         .map_err(|e| CliError::file(path, format!("not TOML: {}", e.message())))?;
     if let Some(k) = doc
@@ -424,6 +373,7 @@ pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliRe
     let policy: PolicyParams =
         override_params(&policy0, doc.get("policy"), "policy").map_err(bad)?;
     let push: PushParams = override_params(&push0, doc.get("push"), "push").map_err(bad)?;
+    crate::limits::check_params(&gdi, &policy, &push).map_err(bad)?;
     let planner = GdiPlanner::new(gdi).map_err(|e| CliError::file(path, format!("[gdi]: {e}")))?;
     let pusher =
         FreestPointPush::new(push).map_err(|e| CliError::file(path, format!("[push]: {e}")))?;
@@ -657,9 +607,44 @@ pub fn plan_struct(
     }
 }
 
+/// Refuses, before any work, outputs that name the same file twice or one of the inputs (the
+/// scene's files, the background depth, the parameter file).
+pub fn check_plan_outputs(args: &PlanArgs) -> CliResult<()> {
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &args.json {
+        outputs.push(("--json", p));
+    }
+    if let Some(p) = &args.overlay {
+        outputs.push(("--overlay", p));
+    }
+    let mut inputs: Vec<PathBuf> = Vec::new();
+    if let Some(dir) = &args.dir {
+        for n in [
+            "camera.json",
+            "color.png",
+            "color.jpg",
+            "color.jpeg",
+            "depth.npy",
+            "depth.png",
+        ] {
+            inputs.push(dir.join(n));
+        }
+    }
+    inputs.extend(
+        [&args.color, &args.depth, &args.camera, &args.config]
+            .into_iter()
+            .flatten()
+            .cloned(),
+    );
+    inputs.push(PathBuf::from(&args.background));
+    let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    output::check_outputs(&outputs, &refs)
+}
+
 /// Runs `dispick plan`: loads, decides, writes the requested files (all or none) and returns the
 /// document.
 pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
+    check_plan_outputs(args)?;
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
     let loaded = load_frame(args)?;

@@ -6,6 +6,7 @@
 
 pub mod demo;
 pub mod episode;
+pub mod manifest;
 pub mod plots;
 pub mod protocols;
 pub mod records;
@@ -14,7 +15,7 @@ pub mod stats;
 
 use protocols::{Experiment, configs, summarise, write_outputs};
 use runner::Shard;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `dispick experiment`.
 #[derive(clap::Args, Debug, Clone)]
@@ -37,10 +38,10 @@ pub struct ExperimentArgs {
     /// Continue a killed run in the same folder.
     #[arg(long)]
     pub resume: bool,
-    /// Heaps simulated at once.
-    #[arg(long, default_value_t = 2)]
+    /// Heaps simulated at once (1 to 256).
+    #[arg(long, default_value_t = 2, value_parser = crate::limits::parse_threads)]
     pub threads: usize,
-    /// Camera resolution WxH.
+    /// Camera resolution WxH (at least 64x48, at most 4096x4096 pixels).
     #[arg(long, default_value = "640x480")]
     pub resolution: String,
     /// Only these configurations (comma-separated labels).
@@ -51,22 +52,6 @@ pub struct ExperimentArgs {
     pub quiet: bool,
 }
 
-fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once('x')
-        .ok_or_else(|| format!("--resolution {s:?}: expected WxH"))?;
-    let w: u32 = w
-        .parse()
-        .map_err(|_| format!("--resolution {s:?}: bad width"))?;
-    let h: u32 = h
-        .parse()
-        .map_err(|_| format!("--resolution {s:?}: bad height"))?;
-    if w < 64 || h < 48 {
-        return Err(format!("--resolution {s:?}: at least 64x48"));
-    }
-    Ok((w, h))
-}
-
 /// Runs an experiment (this shard) and, for a whole run, writes its summary, table and plots.
 pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     let trials = a.trials.unwrap_or(a.experiment.default_trials());
@@ -75,7 +60,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     }
     let shard = Shard::from_env(a.shard.as_deref())?;
     let setup = episode::HeapSetup {
-        resolution: parse_resolution(&a.resolution)?,
+        resolution: crate::limits::parse_resolution(&a.resolution)?,
         ..Default::default()
     };
     let mut cfgs = configs(a.experiment, trials, a.seed, &setup);
@@ -95,6 +80,21 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     } else {
         out
     };
+    let manifest = manifest::Manifest::for_run(
+        a.experiment.name(),
+        a.seed,
+        trials,
+        setup.resolution,
+        &cfgs,
+        shard,
+    );
+    if !a.resume && out.join("trials.jsonl").exists() {
+        return Err(format!(
+            "{} exists: pass --resume to continue it or choose another --out",
+            out.join("trials.jsonl").display()
+        ));
+    }
+    manifest::prepare_run_dir(&out, &manifest, a.resume)?;
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -141,28 +141,106 @@ pub struct MergeArgs {
     /// The experiment the shards ran.
     #[arg(value_enum)]
     pub experiment: Experiment,
-    /// Shard folders (each with a trials.jsonl).
+    /// Shard folders (each with a trials.jsonl and the manifest.json `experiment` wrote).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Trials per configuration the shards were run with.
+    /// Trials per configuration the shards were run with (checked against their manifests).
     #[arg(long)]
     pub trials: Option<usize>,
-    /// Base seed the shards were run with.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Output folder for the merged trials.jsonl, summary, table and plots.
+    /// Base seed the shards were run with (checked against their manifests).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder for the merged trials.jsonl, summary, table and plots (a new folder, or the
+    /// output of an earlier merge; never one of the shards).
     #[arg(long)]
     pub out: PathBuf,
 }
 
-/// Merges shard folders into one run.
+/// Refuses an `--out` that is a file, one of the inputs, or a folder holding a run that is not
+/// an earlier merge output.
+fn check_merge_out(out: &Path, dirs: &[PathBuf]) -> Result<(), String> {
+    let outs = [("--out", out)];
+    let ins: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    crate::output::check_outputs(&outs, &ins).map_err(|e| e.one_line())?;
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "--out {}: exists and is not a folder",
+            out.display()
+        ));
+    }
+    match manifest::Manifest::read(out)? {
+        Some(m) if m.merged_from.is_empty() => Err(format!(
+            "--out {}: holds a run of its own (shard {}/{}), not an earlier merge; refusing to \
+             overwrite it",
+            out.display(),
+            m.shard.index,
+            m.shard.count
+        )),
+        None if out.join("trials.jsonl").exists() => Err(format!(
+            "--out {}: holds a trials.jsonl that no merge wrote; refusing to overwrite it",
+            out.display()
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Merges shard folders into one run, after checking that they are the shards of one run (see
+/// [`manifest::check_shards`]) and that every record belongs where it is.
 pub fn merge(a: &MergeArgs) -> Result<serde_json::Value, String> {
-    let trials = a.trials.unwrap_or(a.experiment.default_trials());
-    let heaps = runner::merge_dirs(&a.dirs)?;
-    let cfgs: Vec<runner::Config> = configs(a.experiment, trials, a.seed, &Default::default())
+    for (i, d) in a.dirs.iter().enumerate() {
+        if let Some(j) = a.dirs[..i].iter().position(|e| {
+            crate::output::check_outputs(&[("dir", d.as_path())], &[e.as_path()]).is_err()
+        }) {
+            return Err(format!(
+                "{} is given twice (also as {})",
+                d.display(),
+                a.dirs[j].display()
+            ));
+        }
+    }
+    check_merge_out(&a.out, &a.dirs)?;
+    let mut manifests = Vec::new();
+    for d in &a.dirs {
+        let m = manifest::Manifest::read(d)?.ok_or_else(|| {
+            format!(
+                "{}: no {} (a shard folder written by `dispick experiment` has one)",
+                d.display(),
+                manifest::MANIFEST_FILE
+            )
+        })?;
+        manifests.push((d.clone(), m));
+    }
+    let req = manifest::MergeRequest {
+        experiment: a.experiment.name(),
+        seed: a.seed,
+        trials: a.trials,
+    };
+    let run = manifest::check_shards(&manifests, &req)?;
+    let (heaps, reports) = runner::merge_checked(&manifests)?;
+    let setup = episode::HeapSetup {
+        resolution: (run.resolution[0], run.resolution[1]),
+        ..Default::default()
+    };
+    let cfgs: Vec<runner::Config> = configs(a.experiment, run.trials, run.seed, &setup)
         .into_iter()
-        .filter(|c| heaps.keys().any(|(l, _)| l == &c.label))
+        .filter(|c| run.config(&c.label).is_some())
         .collect();
+    for c in &cfgs {
+        let e = run.config(&c.label).expect("filtered above");
+        if (e.base_seed, e.trials, e.per_heap) != (c.base_seed, c.trials, c.per_heap) {
+            return Err(format!(
+                "configuration {}: the shards ran it with base seed {} and {} trials, this dispick \
+                 would use {} and {}",
+                c.label, e.base_seed, e.trials, c.base_seed, c.trials
+            ));
+        }
+    }
+    if cfgs.len() != run.configurations.len() {
+        return Err(format!(
+            "the shards ran configurations this dispick's `{}` does not have",
+            a.experiment.name()
+        ));
+    }
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     // Keep exactly the records of the merged run (the first `trials` of each configuration).
     let mut kept = std::collections::BTreeMap::new();
@@ -174,10 +252,21 @@ pub fn merge(a: &MergeArgs) -> Result<serde_json::Value, String> {
         }
     }
     records::rewrite(&a.out.join("trials.jsonl"), &kept).map_err(|e| e.to_string())?;
+    let mut merged = run.clone();
+    merged.merged_from = a.dirs.iter().map(|d| d.display().to_string()).collect();
+    merged.write(&a.out)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let summary = summarise(a.experiment, &cfgs, &heaps, &command)?;
     write_outputs(a.experiment, &summary, &a.out)?;
-    serde_json::to_value(&summary).map_err(|e| e.to_string())
+    let mut v = serde_json::to_value(&summary).map_err(|e| e.to_string())?;
+    v["inputs"] = serde_json::to_value(
+        reports
+            .iter()
+            .map(|(d, r)| serde_json::json!({"dir": d.display().to_string(), "skipped": r}))
+            .collect::<Vec<_>>(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(v)
 }
 
 /// Arguments of `dispick fit-k`.
@@ -198,7 +287,7 @@ pub struct FitKArgs {
 pub fn fit_k(a: &FitKArgs) -> Result<serde_json::Value, String> {
     let mut samples = Vec::new();
     for p in &a.trials {
-        let heaps = records::load_complete(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let (heaps, _) = records::load_checked(p)?;
         for r in heaps.values().flatten() {
             if let Some(g) = r.global_clutter
                 && r.action != "done"

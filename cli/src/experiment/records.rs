@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::Path;
 
 /// One executed action (a grasp attempt, a push, or the end of a heap), as logged.
@@ -82,30 +82,109 @@ pub fn append_heap(path: &Path, records: &[TrialRecord]) -> std::io::Result<()> 
 /// Key of a heap: (config, heap index).
 pub type HeapKey = (String, u64);
 
-/// Reads `trials.jsonl`, keeping only complete heaps (all `heap_actions` lines present, once);
-/// a torn last line or a partial heap is dropped. Returns the heaps by key.
-pub fn load_complete(path: &Path) -> std::io::Result<BTreeMap<HeapKey, Vec<TrialRecord>>> {
-    let mut by_heap: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
+/// Longest accepted line of `trials.jsonl`, bytes (a record is under 1 kB).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// What [`load_checked`] skipped.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct LoadReport {
+    /// Records read.
+    pub records: usize,
+    /// The last line had no newline and did not parse: a write cut by a kill (expected, dropped).
+    pub torn_last_line: bool,
+    /// Empty lines skipped.
+    pub empty_lines: usize,
+    /// Heaps dropped because some of their records are missing (a run killed mid-heap).
+    pub partial_heaps: usize,
+    /// Records dropped as exact repeats of an action already read.
+    pub repeated_records: usize,
+}
+
+/// Reads `trials.jsonl`, keeping only complete heaps (all `heap_actions` lines present, once).
+/// A torn last line (no newline, not JSON) and partial heaps are dropped and counted; any other
+/// line that is not a record — garbage in the middle of the file, a line longer than
+/// [`MAX_LINE_BYTES`] — is an error naming the file and line. Records may carry fields this
+/// version does not know (they are ignored). A missing file is an empty run.
+pub fn load_checked(
+    path: &Path,
+) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport), String> {
     if !path.exists() {
-        return Ok(by_heap);
+        return Ok((BTreeMap::new(), LoadReport::default()));
     }
-    let f = std::fs::File::open(path)?;
-    for line in std::io::BufReader::new(f).lines() {
-        let line = line?;
-        let Ok(r) = serde_json::from_str::<TrialRecord>(&line) else {
+    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    parse_trials(std::io::BufReader::new(f), path)
+}
+
+/// [`load_checked`] on any reader (`path` names it in errors).
+pub fn parse_trials(
+    mut reader: impl BufRead,
+    path: &Path,
+) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport), String> {
+    let mut by_heap: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
+    let mut report = LoadReport::default();
+    let at = |n: usize| format!("{}:{n}", path.display());
+    let mut line = Vec::new();
+    let mut n = 0usize;
+    loop {
+        line.clear();
+        let got = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut line)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        if got == 0 {
+            break;
+        }
+        n += 1;
+        let complete = line.last() == Some(&b'\n');
+        if !complete && line.len() > MAX_LINE_BYTES {
+            return Err(format!(
+                "{}: line longer than {MAX_LINE_BYTES} bytes",
+                at(n)
+            ));
+        }
+        let text = String::from_utf8_lossy(&line);
+        let text = text.trim();
+        if text.is_empty() {
+            report.empty_lines += 1;
             continue;
-        };
-        by_heap
-            .entry((r.config.clone(), r.heap))
-            .or_default()
-            .push(r);
+        }
+        match serde_json::from_str::<TrialRecord>(text) {
+            Ok(r) => {
+                report.records += 1;
+                by_heap
+                    .entry((r.config.clone(), r.heap))
+                    .or_default()
+                    .push(r);
+            }
+            Err(_) if !complete => {
+                // Only the last line can lack its newline.
+                report.torn_last_line = true;
+            }
+            Err(e) => {
+                return Err(format!("{}: not a trial record: {e}", at(n)));
+            }
+        }
     }
     by_heap.retain(|_, rs| {
         rs.sort_by_key(|r| r.action_index);
-        rs.dedup_by_key(|r| r.action_index);
-        rs.len() == rs[0].heap_actions
+        let before = rs.len();
+        rs.dedup_by(|a, b| a == b);
+        report.repeated_records += before - rs.len();
+        let ok = rs.len() == rs[0].heap_actions
+            && rs.iter().enumerate().all(|(i, r)| r.action_index == i);
+        if !ok {
+            report.partial_heaps += 1;
+        }
+        ok
     });
-    Ok(by_heap)
+    Ok((by_heap, report))
+}
+
+/// [`load_checked`] without the report, with its errors as I/O errors (for resuming a run).
+pub fn load_complete(path: &Path) -> std::io::Result<BTreeMap<HeapKey, Vec<TrialRecord>>> {
+    load_checked(path)
+        .map(|(h, _)| h)
+        .map_err(|m| std::io::Error::new(std::io::ErrorKind::InvalidData, m))
 }
 
 /// Rewrites `path` with exactly these heaps (in key order), atomically.

@@ -1,7 +1,10 @@
 //! Runs the heaps of one or more configurations: sharded, resumable, two heaps at a time.
 
 use super::episode::{HeapLabels, HeapSetup, run_heap};
-use super::records::{HeapKey, TrialRecord, append_heap, load_complete, rewrite};
+use super::manifest::Manifest;
+use super::records::{
+    HeapKey, LoadReport, TrialRecord, append_heap, load_checked, load_complete, rewrite,
+};
 use dispick::Picker;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -229,4 +232,74 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<BTreeMap<HeapKey, Vec<TrialRecord>
         }
     }
     Ok(all)
+}
+
+/// Reads the `trials.jsonl` of checked shard folders (see [`super::manifest::check_shards`]) and
+/// merges them. Every record must belong to its folder's run: its experiment, a configuration of
+/// the manifest with that configuration's base seed, and a heap of the folder's shard. A heap
+/// found in two folders is an error. Returns the heaps and what was skipped in each folder.
+#[allow(clippy::type_complexity)]
+pub fn merge_checked(
+    shards: &[(PathBuf, Manifest)],
+) -> Result<
+    (
+        BTreeMap<HeapKey, Vec<TrialRecord>>,
+        Vec<(PathBuf, LoadReport)>,
+    ),
+    String,
+> {
+    let mut all: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
+    let mut from: BTreeMap<HeapKey, usize> = BTreeMap::new();
+    let mut reports = Vec::new();
+    for (i, (d, m)) in shards.iter().enumerate() {
+        let p = d.join("trials.jsonl");
+        if !p.exists() {
+            return Err(format!("{}: no trials.jsonl", d.display()));
+        }
+        let (heaps, report) = load_checked(&p)?;
+        for (k, v) in heaps {
+            let r = &v[0];
+            let Some(c) = m.config(&r.config) else {
+                return Err(format!(
+                    "{}: heap {} of configuration `{}`, which the manifest does not list",
+                    p.display(),
+                    r.heap,
+                    r.config
+                ));
+            };
+            if r.experiment != m.experiment || r.base_seed != c.base_seed {
+                return Err(format!(
+                    "{}: heap {} of `{}` is from experiment `{}` with base seed {}, not `{}` with {}",
+                    p.display(),
+                    r.heap,
+                    r.config,
+                    r.experiment,
+                    r.base_seed,
+                    m.experiment,
+                    c.base_seed
+                ));
+            }
+            if r.heap as usize % m.shard.count != m.shard.index {
+                return Err(format!(
+                    "{}: heap {} does not belong to shard {}/{}",
+                    p.display(),
+                    r.heap,
+                    m.shard.index,
+                    m.shard.count
+                ));
+            }
+            if let Some(j) = from.insert(k.clone(), i) {
+                return Err(format!(
+                    "heap {} of `{}` is in both {} and {}",
+                    k.1,
+                    k.0,
+                    shards[j].0.display(),
+                    d.display()
+                ));
+            }
+            all.insert(k, v);
+        }
+        reports.push((d.clone(), report));
+    }
+    Ok((all, reports))
 }
