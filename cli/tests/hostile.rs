@@ -171,7 +171,7 @@ fn sizes_from_untrusted_input_are_capped() {
 fn one_depth_scale_rule_and_option_values() {
     let d = scene("scale");
     for v in ["0", "nan", "-1", "inf"] {
-        let out = run(&["plan", s(&d), "--depth-scale", v]);
+        let out = run(&["plan", s(&d), &format!("--depth-scale={v}")]);
         bad(&out, "--depth-scale");
     }
     let cam = std::fs::read_to_string(d.join("camera.json")).unwrap();

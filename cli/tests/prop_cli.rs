@@ -116,12 +116,22 @@ fn toml_doc() -> impl Strategy<Value = String> {
         })
 }
 
-fn toml_config() {
+/// (accepted, refused) counts of a property, printed so that a run shows both sides were hit.
+type Tally = std::cell::Cell<(usize, usize)>;
+
+fn bump(t: &Tally, ok: bool) {
+    let (a, r) = t.get();
+    t.set(if ok { (a + 1, r) } else { (a, r + 1) });
+}
+
+fn toml_config() -> (usize, usize) {
+    let tally = Tally::default();
     let strategy = (toml_doc(), prop::sample::select(Variant::ALL.to_vec()));
     runner()
         .run(&strategy, |(text, variant)| {
             let (big, r) =
                 allocated_by(|| build_picker_from_str(variant, 1, &text, Path::new("params.toml")));
+            bump(&tally, r.is_ok());
             match r {
                 Ok(p) => {
                     let pp = p.params();
@@ -139,6 +149,7 @@ fn toml_config() {
             Ok(())
         })
         .unwrap();
+    tally.get()
 }
 
 /// A record as `dispick experiment` writes it, from a few varying fields.
@@ -191,7 +202,8 @@ fn line() -> impl Strategy<Value = Line> {
     ]
 }
 
-fn trials_jsonl() {
+fn trials_jsonl() -> (usize, usize) {
+    let tally = Tally::default();
     let strategy = (
         prop::collection::vec(line(), 0..24),
         any::<prop::sample::Index>(),
@@ -232,6 +244,7 @@ fn trials_jsonl() {
                     && serde_json::from_str::<dispick_cli::experiment::records::TrialRecord>(l)
                         .is_err()
             });
+            bump(&tally, r.is_ok());
             match r {
                 Ok((heaps, report)) => {
                     prop_assert!(!garbage_inside, "garbage accepted: {text:?}");
@@ -252,6 +265,7 @@ fn trials_jsonl() {
             Ok(())
         })
         .unwrap();
+    tally.get()
 }
 
 fn token() -> impl Strategy<Value = String> {
@@ -351,12 +365,64 @@ fn validate(cmd: &Command) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-fn argument_lists() {
-    let strategy = prop::collection::vec(token(), 0..8);
+/// An argument list: a subcommand with its positional arguments, then option pairs (a fifth of
+/// them with a token in place of the option name), sometimes a stray token.
+fn argv() -> impl Strategy<Value = Vec<String>> {
+    let sub = prop::sample::select(vec![
+        vec!["plan", "scene"],
+        vec![
+            "plan", "--color", "c.png", "--depth", "d.npy", "--camera", "c.json",
+        ],
+        vec!["clutter", "img.png"],
+        vec!["experiment", "vgn"],
+        vec!["experiment", "table"],
+        vec!["merge", "vgn", "a", "b", "--out", "m"],
+        vec!["fit-k", "trials.jsonl"],
+        vec!["demo"],
+    ]);
+    let option = prop::sample::select(vec![
+        "--threads",
+        "--resolution",
+        "--shard",
+        "--trials",
+        "--seed",
+        "--out",
+        "--json",
+        "--overlay",
+        "--depth-scale",
+        "--background",
+        "--workspace",
+        "--variant",
+        "--config",
+        "--only",
+        "--objects",
+        "--npy",
+        "--png",
+        "--k-max",
+        "--overlay-candidates",
+    ]);
+    let pair = (prop::bool::weighted(0.8), option, token()).prop_map(|(named, o, v)| {
+        if named {
+            vec![o.to_string(), v]
+        } else {
+            vec![v]
+        }
+    });
+    (sub, prop::collection::vec(pair, 0..4)).prop_map(|(sub, pairs)| {
+        let mut v: Vec<String> = sub.into_iter().map(str::to_string).collect();
+        v.extend(pairs.into_iter().flatten());
+        v
+    })
+}
+
+fn argument_lists() -> (usize, usize) {
+    let tally = Tally::default();
+    let strategy = prop_oneof![argv(), prop::collection::vec(token(), 0..8)];
     runner()
         .run(&strategy, |args| {
             let argv = std::iter::once("dispick".to_string()).chain(args);
             let (big, r) = allocated_by(|| Cli::try_parse_from(argv));
+            bump(&tally, r.is_ok());
             if let Ok(cli) = r {
                 validate(&cli.command)?;
             }
@@ -364,6 +430,7 @@ fn argument_lists() {
             Ok(())
         })
         .unwrap();
+    tally.get()
 }
 
 fn option_values() {
@@ -396,13 +463,24 @@ fn option_values() {
 fn command_line_inputs_survive_hostile_values() {
     let t = std::time::Instant::now();
     let cases = Config::default().cases;
-    toml_config();
-    trials_jsonl();
-    argument_lists();
+    let toml = toml_config();
+    let trials = trials_jsonl();
+    let argv = argument_lists();
     option_values();
     println!(
-        "command line: 4 properties x {cases} cases = {} cases in {:.1} s",
+        "command line: 4 properties x {cases} cases = {} cases in {:.1} s; (accepted, refused): \
+         params.toml {toml:?}, trials.jsonl {trials:?}, argument lists {argv:?}",
         4 * cases,
         t.elapsed().as_secs_f64()
     );
+    for (name, (a, r)) in [
+        ("params.toml", toml),
+        ("trials.jsonl", trials),
+        ("argument lists", argv),
+    ] {
+        assert!(
+            a > 0 && r > 0,
+            "{name}: the generator hit only one side ({a}, {r})"
+        );
+    }
 }

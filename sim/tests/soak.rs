@@ -186,20 +186,29 @@ fn soak(n: usize, seed: u64) -> Tally {
         }
         let before = ids(&sim);
         // Where each object was and how fast it moved before the action.
-        let state: std::collections::BTreeMap<ObjectId, ([f64; 2], f64)> = before
+        let state: std::collections::BTreeMap<ObjectId, ([f64; 2], f64, f64)> = before
             .iter()
             .map(|&id| {
                 let c = sim.scene().object_centre(id).expect("listed object");
                 let (lin, _) = sim.scene().object_speed(id).expect("listed object");
-                (id, ([c.x, c.y], lin))
+                (id, ([c.x, c.y], lin, c.z))
             })
             .collect();
         let world_xy = |p: &Point3<f64>| {
             let w = sim.camera().camera_to_world(p);
             [w.x, w.y]
         };
-        let when = format!("action {} (heap {}, #{on_heap})", t.actions, heap - 1);
         let kind = rng.gen_range(0..10);
+        let when = format!(
+            "action {} (heap {}, #{on_heap}, {})",
+            t.actions,
+            heap - 1,
+            match kind {
+                0..6 => "grasp",
+                6..9 => "push",
+                _ => "hostile grasp",
+            }
+        );
         let path: ([f64; 2], [f64; 2]);
         let (gone_lifted, gone_lost): (Vec<ObjectId>, Vec<ObjectId>) = if kind < 6 {
             t.grasps += 1;
@@ -263,14 +272,15 @@ fn soak(n: usize, seed: u64) -> Tally {
         // A lost object was touched by the action (near its path) or was still moving from an
         // earlier one (a ball rolling away); an object at rest far from the action must stay.
         for id in &gone_lost {
-            let (c, speed) = state[id];
+            let (c, speed, z) = state[id];
             if dist_to_segment(c, path.0, path.1) > UNTOUCHED_M {
                 assert!(
                     speed > AT_REST_M_S,
-                    "{when}: object {id} at rest at ({:.3}, {:.3}), {:.3} m from the action, was \
-                     lost",
+                    "{when}: object {id} at rest at ({:.3}, {:.3}, {:.3}), {:.3} m from the action, \
+                     was lost",
                     c[0],
                     c[1],
+                    z,
                     dist_to_segment(c, path.0, path.1)
                 );
                 t.lost_rolling += 1;
