@@ -118,7 +118,7 @@ pub fn check_params(
         ("push.end_margin_m", push.end_margin_m),
         ("push.push_height_m", push.push_height_m),
     ] {
-        if !v.is_finite() || v < 0.0 || v > 10.0 {
+        if !v.is_finite() || !(0.0..=10.0).contains(&v) {
             return Err(format!("`{key}` = {v} m: expected 0 ..= 10 m"));
         }
     }
@@ -162,7 +162,7 @@ mod tests {
         );
         let iters = GdiParams {
             kmeans_max_iterations: 1_000_000_000,
-            ..g.clone()
+            ..g
         };
         assert!(
             check_params(&iters, &p, &s)

@@ -356,7 +356,7 @@ pub fn build_picker_from_str(
     text: &str,
     path: &Path,
 ) -> CliResult<Picker> {
-    let doc: toml::Table = toml::from_str(&text)
+    let doc: toml::Table = toml::from_str(text)
         .map_err(|e| CliError::file(path, format!("not TOML: {}", e.message())))?;
     if let Some(k) = doc
         .keys()
