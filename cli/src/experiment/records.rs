@@ -187,9 +187,9 @@ pub fn load_complete(path: &Path) -> std::io::Result<BTreeMap<HeapKey, Vec<Trial
         .map_err(|m| std::io::Error::new(std::io::ErrorKind::InvalidData, m))
 }
 
-/// Rewrites `path` with exactly these heaps (in key order), atomically.
+/// Rewrites `path` with exactly these heaps (in key order), atomically (see
+/// [`crate::output`]: a symbolic link is followed, not replaced).
 pub fn rewrite(path: &Path, heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>) -> std::io::Result<()> {
-    let tmp = path.with_extension("jsonl.tmp");
     let mut buf = Vec::new();
     for rs in heaps.values() {
         for r in rs {
@@ -197,6 +197,6 @@ pub fn rewrite(path: &Path, heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>) -> std:
             buf.push(b'\n');
         }
     }
-    std::fs::write(&tmp, buf)?;
-    std::fs::rename(tmp, path)
+    crate::output::write_all_or_nothing(&[(path.to_path_buf(), buf)])
+        .map_err(|e| std::io::Error::other(e.one_line()))
 }
