@@ -598,6 +598,11 @@ impl Gripper {
         let footprint = p.max_opening_m / 2.0 + p.finger_thickness_m + 0.02;
         let start_z =
             (pw.z + p.approach_clearance_m).max(self.top_near(scene, pw.x, pw.y, footprint) + 0.01);
+        // An unreachable grasp is refused before anything moves: refused after the physics, the
+        // objects it lifted would leave the scene with the error, unreported.
+        let planned_seconds = self
+            .time_model
+            .pick_seconds(&Point3::new(pw.x, pw.y, target_z), yaw)?;
         let start = iso_xyz(pw.x, pw.y, start_z, rot);
         let g = self.spawn(scene, &start, half_gap);
         let (stopped_early, tip_z) =
@@ -624,7 +629,8 @@ impl Gripper {
         let lost = self.finish(scene, g)?;
         let robot_seconds = self
             .time_model
-            .pick_seconds(&Point3::new(pw.x, pw.y, tip_z), yaw)?;
+            .pick_seconds(&Point3::new(pw.x, pw.y, tip_z), yaw)
+            .unwrap_or(planned_seconds);
         Ok(GraspOutcome {
             success: !lifted.is_empty(),
             multi_pick: lifted.len() >= 2,
@@ -752,6 +758,11 @@ impl Gripper {
         let footprint = p.finger_thickness_m + p.finger_width_m + 0.01;
         let start_z =
             (z_push + p.approach_clearance_m).max(self.top_near(scene, s.x, s.y, footprint) + 0.01);
+        // As for a grasp: an unreachable push is refused before anything moves.
+        let planned_seconds = self.time_model.push_seconds(
+            &Point3::new(s.x, s.y, z_push),
+            &Point3::new(e.x, e.y, z_push),
+        )?;
         let start = iso_xyz(s.x, s.y, start_z, rot);
         let g = self.spawn(scene, &start, 0.0);
         let run = (|| -> Result<(bool, f64, Isometry3<f64>)> {
@@ -800,10 +811,13 @@ impl Gripper {
                 }
             }
         }
-        let robot_seconds = self.time_model.push_seconds(
-            &Point3::new(s.x, s.y, z),
-            &Point3::new(up.translation.x, up.translation.y, z),
-        )?;
+        let robot_seconds = self
+            .time_model
+            .push_seconds(
+                &Point3::new(s.x, s.y, z),
+                &Point3::new(up.translation.x, up.translation.y, z),
+            )
+            .unwrap_or(planned_seconds);
         Ok(PushOutcome {
             moved,
             displacements,

@@ -366,3 +366,41 @@ fn random_actions_keep_the_simulation_sane() {
     assert_eq!(t.actions, n);
     assert!(t.lifted > 0, "no grasp ever lifted anything: {t:?}");
 }
+
+/// Found by the soak (action 3891 of the 10^4 run): a grasp the robot cannot reach used to run
+/// its physics first and fail on the time model after, so an object it lifted left the scene with
+/// the error. It is now refused before anything moves.
+#[test]
+fn an_unreachable_grasp_is_refused_before_anything_moves() {
+    let config = SimConfig {
+        pile: PileParams::with_count(3),
+        ..SimConfig::default()
+    };
+    let mut sim = Simulation::new(config).expect("default simulation");
+    sim.new_heap(5, 0).expect("heap");
+    let id = sim.scene().object_ids()[0];
+    let c = sim.scene().object_centre(id).unwrap();
+    for z in [0.5, 1.0, 1.5, 2.0, 3.0, 5.0] {
+        let before = ids(&sim);
+        let t0 = sim.scene().time_s();
+        let cmd = GraspCommand {
+            point_camera_m: sim.camera().world_to_camera(&Point3::new(c.x, c.y, z)),
+            angle_rad: 0.3,
+            opening_m: 0.08,
+        };
+        match sim.grasp_command(&cmd) {
+            Err(SimError::Robot(_)) => {
+                assert_eq!(
+                    sim.scene().time_s(),
+                    t0,
+                    "the physics ran before the refusal"
+                );
+                assert_eq!(ids(&sim), before);
+                return;
+            }
+            Ok(out) => assert!(out.lifted.is_empty(), "lifted from {z} m up: {out:?}"),
+            Err(e) => panic!("grasp from {z} m: {e}"),
+        }
+    }
+    panic!("no grasp height up to 5 m is out of the arm's reach");
+}
