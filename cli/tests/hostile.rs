@@ -301,6 +301,13 @@ fn merge_checks_its_shards() {
         &run(&["merge", "vgn", s(&s0), s(&s1), "--out", s(&file)]),
         "exists and is not a folder",
     );
+    // fit-k never writes its model over the trials it reads.
+    let t0 = s0.join("trials.jsonl");
+    bad(
+        &run(&["fit-k", s(&t0), "--out", s(&t0)]),
+        "refusing to overwrite an input",
+    );
+    assert_eq!(std::fs::read(&t0).unwrap(), trials0);
     // Garbage in the middle of a shard's file is an error naming the line; a torn last line is
     // reported and dropped.
     let text = String::from_utf8(trials0.clone()).unwrap();

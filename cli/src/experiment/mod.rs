@@ -302,7 +302,10 @@ pub fn fit_k(a: &FitKArgs) -> Result<serde_json::Value, String> {
     }
     let fit = dispick::kestimate::KModel::fit(&samples, a.k_max).map_err(|e| e.to_string())?;
     if let Some(out) = &a.out {
-        fit.model.save(out).map_err(|e| e.to_string())?;
+        let ins: Vec<&Path> = a.trials.iter().map(PathBuf::as_path).collect();
+        crate::output::check_outputs(&[("--out", out)], &ins).map_err(|e| e.one_line())?;
+        crate::output::write_all_or_nothing(&[(out.clone(), fit.model.to_json().into_bytes())])
+            .map_err(|e| e.one_line())?;
     }
     serde_json::to_value(&fit).map_err(|e| e.to_string())
 }
