@@ -62,6 +62,9 @@ pub struct Manifest {
     pub configurations: Vec<ConfigEntry>,
     /// This folder's shard (0/1 for a whole run or a merge).
     pub shard: ShardEntry,
+    /// The text of the `--config` parameter file the run used, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<String>,
     /// For a merge output: the folders merged.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged_from: Vec<String>,
@@ -97,6 +100,7 @@ impl Manifest {
                 index: shard.index,
                 count: shard.count,
             },
+            config: None,
             merged_from: Vec::new(),
         }
     }
@@ -170,6 +174,9 @@ impl Manifest {
             self.dispick_version.clone(),
             other.dispick_version.clone(),
         );
+        if self.config != other.config {
+            d.push("--config parameter files differ".to_string());
+        }
         if self.configurations != other.configurations {
             let labels = |m: &Manifest| {
                 m.configurations
@@ -322,6 +329,7 @@ mod tests {
                 per_heap: false,
             }],
             shard: ShardEntry { index, count },
+            config: None,
             merged_from: Vec::new(),
         }
     }

@@ -4,6 +4,7 @@
 //! (base seed, i), so shards (`--shard i/n`, Slurm arrays, Kubernetes Indexed Jobs) merged with
 //! `dispick merge` give the single run's result.
 
+pub mod causes;
 pub mod demo;
 pub mod episode;
 pub mod manifest;
@@ -50,6 +51,10 @@ pub struct ExperimentArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Parameter overrides (`params.toml`, as `dispick plan --config` reads it) applied to every
+    /// variant of the table, clutter-effect and vgn experiments.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 /// Runs an experiment (this shard) and, for a whole run, writes its summary, table and plots.
@@ -63,7 +68,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         resolution: crate::limits::parse_resolution(&a.resolution)?,
         ..Default::default()
     };
-    let mut cfgs = configs(a.experiment, trials, a.seed, &setup);
+    let mut cfgs = configs(a.experiment, trials, a.seed, &setup, a.config.as_deref());
     if let Some(only) = &a.only {
         let keep: Vec<&str> = only.split(',').map(str::trim).collect();
         cfgs.retain(|c| keep.contains(&c.label.as_str()));
@@ -80,7 +85,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     } else {
         out
     };
-    let manifest = manifest::Manifest::for_run(
+    let mut manifest = manifest::Manifest::for_run(
         a.experiment.name(),
         a.seed,
         trials,
@@ -88,6 +93,10 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         &cfgs,
         shard,
     );
+    if let Some(p) = &a.config {
+        manifest.config =
+            Some(dispick::core::read_text_capped(p, "parameter file").map_err(|e| e.to_string())?);
+    }
     if !a.resume && out.join("trials.jsonl").exists() {
         return Err(format!(
             "{} exists: pass --resume to continue it or choose another --out",
@@ -221,7 +230,7 @@ pub fn merge(a: &MergeArgs) -> Result<serde_json::Value, String> {
         resolution: (run.resolution[0], run.resolution[1]),
         ..Default::default()
     };
-    let cfgs: Vec<runner::Config> = configs(a.experiment, run.trials, run.seed, &setup)
+    let cfgs: Vec<runner::Config> = configs(a.experiment, run.trials, run.seed, &setup, None)
         .into_iter()
         .filter(|c| run.config(&c.label).is_some())
         .collect();
