@@ -18,6 +18,8 @@ pub const OTHER: Rgb<u8> = Rgb([235, 235, 235]);
 pub const PUSH: Rgb<u8> = Rgb([255, 40, 200]);
 /// Colour of the workspace outline.
 pub const WORKSPACE: Rgb<u8> = Rgb([255, 150, 40]);
+/// Colour of the detected bin walls (the walled edges of the floor outline).
+pub const WALL: Rgb<u8> = Rgb([255, 60, 40]);
 /// Colour of the freest point.
 pub const FREEST: Rgb<u8> = Rgb([255, 235, 0]);
 
@@ -223,6 +225,19 @@ pub fn render(
             ((u0, v1), (u0, v0)),
         ] {
             thick_line(&mut img, a, b, s, WORKSPACE);
+        }
+    }
+    if let Some(d) = &trace.workspace {
+        // The interior's outline, and the floor hull's walled edges (a wall rises behind them).
+        for (u, v) in d.outline() {
+            img.put_pixel(u, v, WORKSPACE);
+        }
+        let n = d.floor_hull.len();
+        for (i, &walled) in d.walled_edges.iter().enumerate() {
+            if walled && n > 1 {
+                let (a, b) = (d.floor_hull[i], d.floor_hull[(i + 1) % n]);
+                thick_line(&mut img, (a[0], a[1]), (b[0], b[1]), 2.0 * s, WALL);
+            }
         }
     }
     let n_checked = trace.local_clutter.len();

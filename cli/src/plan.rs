@@ -46,9 +46,11 @@ pub struct PlanArgs {
     /// metres.
     #[arg(long, value_name = "plane|FILE.npy|METRES", default_value = "plane")]
     pub background: String,
-    /// Workspace rectangle u0,v0,u1,v1 in pixels (half-open; default the whole image).
-    #[arg(long, value_name = "u0,v0,u1,v1")]
-    pub workspace: Option<String>,
+    /// Workspace: `auto` detects the support's visible extent and the walls of a bin or tray
+    /// around it and plans inside, a wall margin away from them; `none` is the whole image;
+    /// `u0,v0,u1,v1` a pixel rectangle (half-open).
+    #[arg(long, value_name = "auto|none|u0,v0,u1,v1", default_value = "auto")]
+    pub workspace: String,
     /// Policy variant.
     #[arg(long, default_value = "disperse-grasp", value_parser = parse_variant)]
     pub variant: Variant,
@@ -86,6 +88,8 @@ pub struct LoadedFrame {
     pub label: String,
     /// Time spent reading and checking the files, milliseconds.
     pub load_ms: f64,
+    /// True when the workspace is to be detected (`--workspace auto`).
+    pub auto_workspace: bool,
 }
 
 /// Fields of camera.json beyond the intrinsics.
@@ -206,7 +210,7 @@ pub fn parse_workspace(s: &str, width: u32, height: u32) -> CliResult<PixelRect>
     if parts.len() != 4 {
         return Err(CliError::option(
             opt,
-            format!("{s:?} is not u0,v0,u1,v1 (four integers)"),
+            format!("{s:?} is neither `auto`, `none` nor u0,v0,u1,v1 (four integers)"),
         ));
     }
     let mut n = [0u32; 4];
@@ -326,7 +330,9 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
         .map_err(|e| CliError::file(&color, e))?
         .with_background(background)
         .map_err(|e| CliError::option("--background", e))?;
-    if let Some(ws) = &args.workspace {
+    let ws = args.workspace.trim();
+    let auto_workspace = ws == "auto";
+    if !auto_workspace && ws != "none" {
         let r = parse_workspace(ws, frame.width(), frame.height())?;
         frame = frame
             .with_workspace(Workspace::Rect(r))
@@ -336,6 +342,7 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
         frame,
         label,
         load_ms: t0.elapsed().as_secs_f64() * 1e3,
+        auto_workspace,
     })
 }
 
@@ -559,6 +566,20 @@ pub struct TimingJson {
     pub total: f64,
 }
 
+/// The workspace the decision was planned in.
+#[derive(Clone, Debug, Serialize)]
+pub struct WorkspaceJson {
+    /// `auto` (detected), `none` (the whole image), `rect` (given) or `whole` (detection
+    /// failed; see `warnings`).
+    pub mode: &'static str,
+    /// Bounding rectangle `[u0, v0, u1, v1]` of the workspace, pixels (half-open).
+    pub bounds_px: [u32; 4],
+    /// Workspace pixels.
+    pub pixels: usize,
+    /// What detection found (`null` unless `mode` is `auto`).
+    pub detected: Option<dispick::core::DetectedWorkspace>,
+}
+
 /// Frame size.
 #[derive(Clone, Debug, Serialize)]
 pub struct FrameJson {
@@ -599,6 +620,12 @@ pub struct PlanDocument {
     pub seed: u64,
     /// Frame size.
     pub frame: FrameJson,
+    /// The workspace.
+    pub workspace: WorkspaceJson,
+    /// Plausibility measurements and support quality (inlier fraction, residual, ...).
+    pub quality: Option<dispick::core::FrameQuality>,
+    /// Non-fatal findings about the frame or the decision (empty when none).
+    pub warnings: Vec<dispick::core::Warning>,
 }
 
 /// The document `dispick plan` prints, as a JSON value.
@@ -654,6 +681,37 @@ pub fn plan_struct(
             width: frame.width(),
             height: frame.height(),
         },
+        workspace: workspace_json(frame, trace),
+        quality: trace.quality,
+        warnings: trace.warnings.clone(),
+    }
+}
+
+fn workspace_json(frame: &RgbdFrame, trace: &DecisionTrace) -> WorkspaceJson {
+    let (w, h) = (frame.width(), frame.height());
+    if let Some(d) = &trace.workspace {
+        let b = d.bounds;
+        return WorkspaceJson {
+            mode: "auto",
+            bounds_px: [b.u0, b.v0, b.u1, b.v1],
+            pixels: d.interior_pixels,
+            detected: Some(d.clone()),
+        };
+    }
+    let b = frame
+        .workspace()
+        .and_then(|ws| ws.bounds(w, h))
+        .unwrap_or(PixelRect::full(w, h));
+    let failed = trace.warnings.iter().any(|x| x.code == "no_workspace");
+    WorkspaceJson {
+        mode: match (frame.workspace(), failed) {
+            (Some(_), _) => "rect",
+            (None, true) => "whole",
+            (None, false) => "none",
+        },
+        bounds_px: [b.u0, b.v0, b.u1, b.v1],
+        pixels: frame.workspace_pixel_count(),
+        detected: None,
     }
 }
 
@@ -663,6 +721,9 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
     let loaded = load_frame(args)?;
+    if loaded.auto_workspace {
+        picker.set_auto_workspace(Some(Default::default()));
+    }
     let (decision, trace) =
         picker
             .decide_traced(&loaded.frame)

@@ -42,6 +42,10 @@ pub enum Error {
     /// Depth is missing where it is required (for example every pixel of the frame).
     #[error("missing depth: {0}")]
     MissingDepth(String),
+    /// A frame that no real camera would give, or that shows no plausible support: planning on
+    /// it would answer confidently from garbage (see [`crate::assess_frame`]).
+    #[error("implausible frame: {0}")]
+    Implausible(String),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {

@@ -206,6 +206,22 @@ impl RgbdFrame {
         Ok(self)
     }
 
+    /// Detects the workspace ([`crate::detect_workspace`]: the support's visible extent, bin or
+    /// tray walls, the interior with a wall margin) and restricts the frame to it. The support
+    /// already computed for the detection is kept (no second plane fit).
+    pub fn with_detected_workspace(
+        mut self,
+        params: &crate::detect::WorkspaceDetectParams,
+    ) -> Result<(Self, crate::detect::DetectedWorkspace)> {
+        let detected = crate::detect::detect_workspace(&self, params)?;
+        let support = self.support.take();
+        self = self.with_workspace(detected.workspace())?;
+        if let Some(s) = support {
+            self.support = OnceLock::from(s);
+        }
+        Ok((self, detected))
+    }
+
     /// Sets the background model (an image must have the frame's size; a constant must be finite
     /// and positive).
     pub fn with_background(mut self, background: Background) -> Result<Self> {

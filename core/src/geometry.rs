@@ -195,6 +195,12 @@ pub enum Workspace {
 }
 
 impl Workspace {
+    /// Detects the workspace of a frame with the default parameters (see
+    /// [`crate::detect_workspace`]).
+    pub fn detect(frame: &crate::RgbdFrame) -> Result<crate::DetectedWorkspace> {
+        crate::detect_workspace(frame, &Default::default())
+    }
+
     /// True when pixel (u, v) is inside the workspace.
     pub fn contains(&self, u: u32, v: u32) -> bool {
         match self {

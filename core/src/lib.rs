@@ -31,22 +31,26 @@
 mod camera;
 mod clutter_map;
 mod depth;
+mod detect;
 mod error;
 mod frame;
 mod geometry;
 mod io;
+mod quality;
 mod traits;
 mod types;
 
 pub use camera::CameraIntrinsics;
 pub use clutter_map::{ClutterComponents, ClutterMap};
 pub use depth::{DepthImage, DepthStats, REALSENSE_METRES_PER_UNIT, median_in_place};
+pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect_workspace};
 pub use error::{Error, Result};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};
 pub use image::RgbImage;
 pub use io::load_rgb;
 pub use nalgebra::{Isometry3, Point3, Vector3};
+pub use quality::{FrameQuality, PlausibilityParams, Warning, assess_frame};
 pub use traits::{
     ClutterModel, DEFAULT_OBJECT_HEIGHT_M, GraspPlanner, ObjectCountEstimator, Policy, PushPlanner,
 };

@@ -2,8 +2,9 @@
 
 use crate::policy::{Choice, PolicyParams, Reason, choose};
 use dispick_core::{
-    ClutterMap, ClutterModel, Decision, Error, GraspCandidate, GraspPlanner, ObjectCountEstimator,
-    Outcome, Pixel, PlanContext, Policy, PushPlanner, Result, RgbdFrame, SceneObservation,
+    ClutterMap, ClutterModel, Decision, DetectedWorkspace, Error, FrameQuality, GraspCandidate,
+    GraspPlanner, ObjectCountEstimator, Outcome, Pixel, PlanContext, PlausibilityParams, Policy,
+    PushPlanner, Result, RgbdFrame, SceneObservation, Warning, WorkspaceDetectParams,
 };
 use serde::Serialize;
 use std::sync::Arc;
@@ -12,6 +13,8 @@ use std::time::Instant;
 /// Wall-clock time of each stage of one decision, milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StageTimings {
+    /// Plausibility checks and workspace detection (with the support fit they trigger).
+    pub workspace_ms: f64,
     /// Clutter map (0 when not computed).
     pub clutter_ms: f64,
     /// Object area, k estimate and grasp planning.
@@ -45,6 +48,15 @@ pub struct DecisionTrace {
     pub consecutive_failures: usize,
     /// Stage timings.
     pub timing: StageTimings,
+    /// The workspace detected on the frame (`None` when detection is off or the frame came with
+    /// a workspace).
+    pub workspace: Option<DetectedWorkspace>,
+    /// Plausibility measurements of the frame, with the support quality (`None` when the checks
+    /// are off).
+    pub quality: Option<FrameQuality>,
+    /// Non-fatal findings: a suspicious frame, a failed workspace detection, an unreachable
+    /// candidate skipped, ...
+    pub warnings: Vec<Warning>,
     /// The clutter map (for overlays).
     #[serde(skip)]
     pub clutter_map: Option<Arc<ClutterMap>>,
@@ -104,6 +116,8 @@ pub struct Picker {
     push: Box<dyn PushPlanner>,
     params: PolicyParams,
     compute_clutter: bool,
+    auto_workspace: Option<WorkspaceDetectParams>,
+    plausibility: Option<PlausibilityParams>,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -129,6 +143,8 @@ pub struct PickerBuilder {
     push: Option<Box<dyn PushPlanner>>,
     params: PolicyParams,
     compute_clutter: bool,
+    auto_workspace: Option<WorkspaceDetectParams>,
+    plausibility: Option<PlausibilityParams>,
     seed: u64,
 }
 
@@ -169,6 +185,20 @@ impl PickerBuilder {
         self
     }
 
+    /// Detect the workspace (bin or tray interior, or the visible table) on every frame that
+    /// comes without one ([`dispick_core::detect_workspace`]); default off.
+    pub fn auto_workspace(mut self, params: Option<WorkspaceDetectParams>) -> Self {
+        self.auto_workspace = params;
+        self
+    }
+
+    /// Plausibility checks run before planning ([`dispick_core::assess_frame`]); default on
+    /// with [`PlausibilityParams::default`], `None` turns them off.
+    pub fn plausibility(mut self, params: Option<PlausibilityParams>) -> Self {
+        self.plausibility = params;
+        self
+    }
+
     /// Base seed of every random choice.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -178,6 +208,9 @@ impl PickerBuilder {
     /// The picker; errors when a parameter is invalid.
     pub fn build(self) -> Result<Picker> {
         self.params.validate().map_err(Error::InvalidParameter)?;
+        if let Some(p) = &self.auto_workspace {
+            p.validate()?;
+        }
         let clutter = match self.clutter {
             Some(c) => c,
             None => Box::new(dispick_clutter::FeatureCongestion::new(Default::default())?),
@@ -201,6 +234,8 @@ impl PickerBuilder {
             push,
             params: self.params,
             compute_clutter: self.compute_clutter,
+            auto_workspace: self.auto_workspace,
+            plausibility: self.plausibility,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -241,6 +276,8 @@ impl Picker {
             push: None,
             params: PolicyParams::default(),
             compute_clutter: true,
+            auto_workspace: None,
+            plausibility: Some(PlausibilityParams::default()),
             seed: 0,
         }
     }
@@ -296,12 +333,51 @@ impl Picker {
         self.step = 0;
     }
 
+    /// Turns workspace detection on or off (see [`PickerBuilder::auto_workspace`]).
+    pub fn set_auto_workspace(&mut self, params: Option<WorkspaceDetectParams>) {
+        self.auto_workspace = params;
+    }
+
     /// Decides on `frame` and returns the decision with its trace.
+    ///
+    /// Errors: [`Error::Implausible`] when the plausibility checks reject the frame, else the
+    /// components' errors.
     pub fn decide_traced(&mut self, frame: &RgbdFrame) -> Result<(Decision, DecisionTrace)> {
         let t0 = Instant::now();
         let seed = mix_seed(self.seed, self.step);
         self.step += 1;
         let mut timing = StageTimings::default();
+
+        let mut warnings = Vec::new();
+        let quality = match &self.plausibility {
+            Some(p) => {
+                let (q, w) = dispick_core::assess_frame(frame, p)?;
+                warnings.extend(w);
+                Some(q)
+            }
+            None => None,
+        };
+        let mut detected = None;
+        let restricted;
+        let frame = match (&self.auto_workspace, frame.workspace()) {
+            (Some(p), None) => match frame.clone().with_detected_workspace(p) {
+                Ok((f, d)) => {
+                    detected = Some(d);
+                    restricted = f;
+                    &restricted
+                }
+                Err(Error::EmptyScene(m)) => {
+                    warnings.push(Warning::new(
+                        "no_workspace",
+                        format!("workspace detection failed ({m}); planning on the whole frame"),
+                    ));
+                    frame
+                }
+                Err(e) => return Err(e),
+            },
+            _ => frame,
+        };
+        timing.workspace_ms = ms(t0);
 
         let needs_clutter = self.compute_clutter || self.params.disperse;
         let clutter_map = if needs_clutter {
@@ -376,6 +452,9 @@ impl Picker {
             chosen,
             consecutive_failures: self.consecutive_failures,
             timing,
+            workspace: detected,
+            quality,
+            warnings,
             clutter_map,
         };
         Ok((decision, trace))
