@@ -70,6 +70,84 @@ pub struct PlanArgs {
     /// Rectangles drawn on the overlay (best first).
     #[arg(long, default_value_t = 10)]
     pub overlay_candidates: usize,
+    /// Hand-eye calibration: JSON with `camera_to_base` (eye-to-hand) or `camera_to_flange`
+    /// (eye-in-hand), a row-major 4x4 rigid transform in metres. Adds the `robot` object (TCP pose
+    /// in the base frame, closest IK solution, reachability, motion time) to the document.
+    #[arg(long, value_name = "HE.json")]
+    pub hand_eye: Option<PathBuf>,
+    /// The arm (with --hand-eye): ur3, ur5, ur10, ur3e, ur5e, ur10e or ur16e.
+    #[arg(long, default_value = "ur10", requires = "hand_eye")]
+    pub robot: String,
+    /// Current joint angles q0,...,q5 in radians (with --hand-eye; required for eye-in-hand,
+    /// default π,−π/2,π/2,−π/2,−π/2,0 for eye-to-hand).
+    #[arg(
+        long,
+        value_name = "q0,...,q5",
+        requires = "hand_eye",
+        allow_hyphen_values = true
+    )]
+    pub joints: Option<String>,
+    /// TCP (fingertip centre) offset along the flange z axis, metres (with --hand-eye).
+    #[arg(long, default_value_t = 0.2, requires = "hand_eye")]
+    pub tcp_offset: f64,
+}
+
+/// Parses `q0,...,q5` (radians).
+pub fn parse_joints(s: &str) -> CliResult<[f64; 6]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(CliError::option(
+            "--joints",
+            format!("{s:?} is not six comma-separated angles in radians"),
+        ));
+    }
+    let mut q = [0.0; 6];
+    for (i, p) in parts.iter().enumerate() {
+        q[i] = p
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| CliError::option("--joints", format!("{p:?} is not a finite angle")))?;
+    }
+    Ok(q)
+}
+
+/// Builds the robot cell of `--hand-eye`, `--robot`, `--joints` and `--tcp-offset`.
+pub fn robot_cell(args: &PlanArgs) -> CliResult<Option<dispick::RobotCell>> {
+    let Some(path) = &args.hand_eye else {
+        return Ok(None);
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::file(path, crate::errors::io_message(&e)))?;
+    let mount = dispick::CameraMount::from_json(&text).map_err(|e| CliError::file(path, e))?;
+    let model = dispick::robot::ur_model(&args.robot).ok_or_else(|| {
+        CliError::option(
+            "--robot",
+            format!(
+                "unknown arm {:?} (one of ur3, ur5, ur10, ur3e, ur5e, ur10e, ur16e)",
+                args.robot
+            ),
+        )
+    })?;
+    let joints = match (&args.joints, mount) {
+        (Some(j), _) => parse_joints(j)?,
+        (None, dispick::CameraMount::ToBase(_)) => dispick::robot::DEFAULT_JOINTS,
+        (None, dispick::CameraMount::ToFlange(_)) => {
+            return Err(CliError::option(
+                "--joints",
+                "an eye-in-hand camera (`camera_to_flange`) needs the current joints",
+            ));
+        }
+    };
+    dispick::RobotCell::new(
+        &args.robot.to_ascii_lowercase(),
+        model,
+        args.tcp_offset,
+        mount,
+        joints,
+    )
+    .map(Some)
+    .map_err(|e| CliError::option("--tcp-offset", e))
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -626,6 +704,10 @@ pub struct PlanDocument {
     pub quality: Option<dispick::core::FrameQuality>,
     /// Non-fatal findings about the frame or the decision (empty when none).
     pub warnings: Vec<dispick::core::Warning>,
+    /// The robot side (with `--hand-eye`): `tcp_base` 4x4, `joints`, `reachable`, `motion_s`,
+    /// `model`, the push end, skipped candidates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<dispick::RobotPlan>,
 }
 
 /// The document `dispick plan` prints, as a JSON value.
@@ -684,6 +766,7 @@ pub fn plan_struct(
         workspace: workspace_json(frame, trace),
         quality: trace.quality,
         warnings: trace.warnings.clone(),
+        robot: trace.robot.clone(),
     }
 }
 
@@ -720,17 +803,23 @@ fn workspace_json(frame: &RgbdFrame, trace: &DecisionTrace) -> WorkspaceJson {
 pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
+    picker.set_robot(robot_cell(args)?);
     let loaded = load_frame(args)?;
     if loaded.auto_workspace {
         picker.set_auto_workspace(Some(Default::default()));
     }
-    let (decision, trace) =
-        picker
-            .decide_traced(&loaded.frame)
-            .map_err(|source| CliError::Decision {
+    let (decision, trace) = picker
+        .decide_traced(&loaded.frame)
+        .map_err(|source| match source {
+            // Garbage in: bad input (exit 2), not a failure of the algorithms.
+            dispick::core::Error::Implausible(m) => {
+                CliError::file(&loaded.label, format!("implausible frame: {m}"))
+            }
+            source => CliError::Decision {
                 context: loaded.label.clone(),
                 source,
-            })?;
+            },
+        })?;
     let doc = plan_struct(
         &decision,
         &trace,

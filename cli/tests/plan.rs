@@ -570,3 +570,110 @@ fn every_shared_rgbd_frame() {
         assert_eq!((img.width(), img.height()), (w, h), "{name}");
     }
 }
+
+/// `--workspace auto` is the default and reported; `none` and a rectangle stay available.
+#[test]
+fn workspace_modes_are_reported() {
+    let t = scene_dir("wsmodes");
+    let doc = ok_json(&run(&["plan", s(&t.0)]));
+    assert_eq!(doc["workspace"]["mode"], "auto", "{}", doc["workspace"]);
+    assert_eq!(doc["workspace"]["detected"]["kind"], "table");
+    assert!(doc["quality"]["support_fraction"].as_f64().unwrap() > 0.5);
+    assert!(doc["quality"]["support_residual_m"].as_f64().unwrap() < 1e-3);
+    assert!(doc["warnings"].as_array().unwrap().is_empty());
+    let doc = ok_json(&run(&["plan", s(&t.0), "--workspace", "none"]));
+    assert_eq!(doc["workspace"]["mode"], "none");
+    assert_eq!(doc["workspace"]["pixels"], W * H);
+    let doc = ok_json(&run(&["plan", s(&t.0), "--workspace", "10,10,150,110"]));
+    assert_eq!(doc["workspace"]["mode"], "rect");
+    assert_eq!(
+        doc["workspace"]["bounds_px"],
+        serde_json::json!([10, 10, 150, 110])
+    );
+    let out = run(&["plan", s(&t.0), "--workspace", "atuo"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+/// Random depth is refused as bad input (exit 2), never answered.
+#[test]
+fn random_depth_is_an_implausible_frame() {
+    let t = scene_dir("random");
+    let mut x = 12345u64;
+    let z: Vec<f32> = (0..W * H)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            0.3 + (x >> 40) as f32 / (1u64 << 24) as f32
+        })
+        .collect();
+    write_npy(&t.path("depth.npy"), W, H, z);
+    let out = run(&["plan", s(&t.0)]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("implausible"));
+    assert!(out.stdout.is_empty());
+}
+
+/// `--hand-eye` adds the robot object: a camera 0.6 m above the table in front of a UR10.
+#[test]
+fn hand_eye_gives_reachable_ur10_joints() {
+    let t = scene_dir("handeye");
+    let he = t.path("he.json");
+    std::fs::write(
+        &he,
+        r#"{"camera_to_base": [[1,0,0,0.8],[0,-1,0,0],[0,0,-1,0.6],[0,0,0,1]]}"#,
+    )
+    .unwrap();
+    let doc = ok_json(&run(&[
+        "plan",
+        s(&t.0),
+        "--hand-eye",
+        s(&he),
+        "--robot",
+        "ur10",
+    ]));
+    let r = &doc["robot"];
+    assert_eq!(r["model"], "ur10");
+    assert_eq!(r["reachable"], true, "{r}");
+    assert_eq!(r["joints"].as_array().unwrap().len(), 6);
+    assert!(r["motion_s"].as_f64().unwrap() > 0.0);
+    let m = r["tcp_base"].as_array().unwrap();
+    assert_eq!(m.len(), 4);
+    // The TCP is at or just below the table top (z = 0), pointing down.
+    let z = m[2][3].as_f64().unwrap();
+    assert!((-0.03..0.05).contains(&z), "{z}");
+    assert!((m[2][2].as_f64().unwrap() + 1.0).abs() < 1e-6);
+    // Joints given explicitly; eye-in-hand needs them; a bad file names itself.
+    let doc = ok_json(&run(&[
+        "plan",
+        s(&t.0),
+        "--hand-eye",
+        s(&he),
+        "--joints",
+        "3.1,-1.5,1.5,-1.6,-1.57,0",
+    ]));
+    assert_eq!(doc["robot"]["reachable"], true);
+    std::fs::write(
+        &he,
+        r#"{"camera_to_flange": [[1,0,0,0],[0,1,0,0.08],[0,0,1,0.05],[0,0,0,1]]}"#,
+    )
+    .unwrap();
+    let out = run(&["plan", s(&t.0), "--hand-eye", s(&he)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--joints"));
+    std::fs::write(
+        &he,
+        r#"{"camera_to_base": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}"#,
+    )
+    .unwrap();
+    let out = run(&["plan", s(&t.0), "--hand-eye", s(&he)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("he.json"));
+    let out = run(&["plan", s(&t.0), "--hand-eye", s(&he), "--joints", "1,2,3"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -7,6 +7,8 @@
 //! - [`grasp`] (dispick-grasp): the GDI grasp planner;
 //! - [`kestimate`] (dispick-kestimate): k for k-means from area and clutter;
 //! - [`push`] (dispick-push): push-to-move toward the freest point;
+//! - [`robot_kinematics`] (dispick-robot): UR kinematics and motion time, composed by
+//!   [`robot`] into base-frame poses, IK and reachability for each decision;
 //!
 //! and adds the paper's decision rule ([`PolicyParams`], [`choose`]) in a [`Picker`], with the four
 //! variants of the paper's Table I ([`Variant`]). Every component is a trait object, so any part
@@ -30,8 +32,8 @@
 //! # Ok::<(), dispick::core::Error>(())
 //! ```
 //!
-//! Not for: driving a robot or a camera (see dispick-robot for kinematics and dispick-sim for
-//! the simulator), or learned grasping.
+//! Not for: driving a robot or a camera (the [`robot`] module computes poses, joints and times;
+//! talking to the controller is the user's), or learned grasping.
 
 pub use dispick_clutter as clutter;
 pub use dispick_core as core;
@@ -42,8 +44,11 @@ pub use image;
 
 mod picker;
 mod policy;
+pub mod robot;
 
+pub use dispick_robot as robot_kinematics;
 pub use picker::{
     DecisionTrace, Picker, PickerBuilder, StageTimings, Variant, grasp_optim_params, mix_seed,
 };
 pub use policy::{Choice, PolicyParams, Reason, choose};
+pub use robot::{CameraMount, RobotCell, RobotPlan};

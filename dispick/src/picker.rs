@@ -57,6 +57,9 @@ pub struct DecisionTrace {
     /// Non-fatal findings: a suspicious frame, a failed workspace detection, an unreachable
     /// candidate skipped, ...
     pub warnings: Vec<Warning>,
+    /// The robot side of the decision: base-frame TCP pose, joints, reachability, motion time
+    /// (`None` without a [`crate::RobotCell`]).
+    pub robot: Option<crate::robot::RobotPlan>,
     /// The clutter map (for overlays).
     #[serde(skip)]
     pub clutter_map: Option<Arc<ClutterMap>>,
@@ -118,6 +121,7 @@ pub struct Picker {
     compute_clutter: bool,
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
+    robot: Option<crate::robot::RobotCell>,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -145,6 +149,7 @@ pub struct PickerBuilder {
     compute_clutter: bool,
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
+    robot: Option<crate::robot::RobotCell>,
     seed: u64,
 }
 
@@ -199,6 +204,13 @@ impl PickerBuilder {
         self
     }
 
+    /// Turns decisions into robot motion with this cell (see [`crate::robot`]); an unreachable
+    /// grasp then gives way to the next reachable candidate in ranking order.
+    pub fn robot(mut self, cell: crate::robot::RobotCell) -> Self {
+        self.robot = Some(cell);
+        self
+    }
+
     /// Base seed of every random choice.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -236,6 +248,7 @@ impl PickerBuilder {
             compute_clutter: self.compute_clutter,
             auto_workspace: self.auto_workspace,
             plausibility: self.plausibility,
+            robot: self.robot,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -278,6 +291,7 @@ impl Picker {
             compute_clutter: true,
             auto_workspace: None,
             plausibility: Some(PlausibilityParams::default()),
+            robot: None,
             seed: 0,
         }
     }
@@ -331,6 +345,16 @@ impl Picker {
     pub fn reset(&mut self) {
         self.consecutive_failures = 0;
         self.step = 0;
+    }
+
+    /// The robot cell, when decisions are turned into robot motion.
+    pub fn robot_cell(&self) -> Option<&crate::robot::RobotCell> {
+        self.robot.as_ref()
+    }
+
+    /// Sets or removes the robot cell (see [`PickerBuilder::robot`]).
+    pub fn set_robot(&mut self, cell: Option<crate::robot::RobotCell>) {
+        self.robot = cell;
     }
 
     /// Turns workspace detection on or off (see [`PickerBuilder::auto_workspace`]).
@@ -426,7 +450,7 @@ impl Picker {
             &local_clutter,
             self.consecutive_failures,
         );
-        let (decision, chosen) = match choice {
+        let (mut decision, mut chosen) = match choice {
             Choice::Done => (Decision::Done, None),
             Choice::Grasp(i) => (Decision::Grasp(candidates[i].clone()), Some(i)),
             Choice::Push(from) => {
@@ -439,6 +463,18 @@ impl Picker {
                 timing.push_ms = ms(t);
                 (Decision::Push(plan), from)
             }
+        };
+        let robot = match &self.robot {
+            Some(cell) => {
+                let (plan, swap) =
+                    robot_step(cell, frame, &decision, chosen, &candidates, &mut warnings)?;
+                if let Some(j) = swap {
+                    decision = Decision::Grasp(candidates[j].clone());
+                    chosen = Some(j);
+                }
+                plan
+            }
+            None => None,
         };
         timing.total_ms = ms(t0);
         let trace = DecisionTrace {
@@ -455,6 +491,7 @@ impl Picker {
             workspace: detected,
             quality,
             warnings,
+            robot,
             clutter_map,
         };
         Ok((decision, trace))
@@ -492,6 +529,70 @@ impl Picker {
             }
         }
         Ok(best.1)
+    }
+}
+
+/// The robot side of `decision`: the plan, and the candidate to grasp instead when the chosen
+/// one is unreachable.
+fn robot_step(
+    cell: &crate::robot::RobotCell,
+    frame: &RgbdFrame,
+    decision: &Decision,
+    chosen: Option<usize>,
+    candidates: &[GraspCandidate],
+    warnings: &mut Vec<Warning>,
+) -> Result<(Option<crate::robot::RobotPlan>, Option<usize>)> {
+    match decision {
+        Decision::Done => Ok((None, None)),
+        Decision::Push(p) => {
+            let plan = cell.plan_push(p, chosen)?;
+            if let Some(r) = &plan.reason {
+                warnings.push(Warning::new("unreachable", format!("push: {r}")));
+            }
+            Ok((Some(plan), None))
+        }
+        Decision::Grasp(c) => {
+            let k = frame.intrinsics();
+            let first = match cell.plan_grasp(c, k, chosen) {
+                Ok(p) if p.reachable => return Ok((Some(p), None)),
+                Ok(p) => p,
+                Err(e) => crate::robot::RobotPlan::unreachable(cell, chosen, e.to_string()),
+            };
+            let mut skipped = vec![(
+                chosen.unwrap_or(0),
+                first.reason.clone().unwrap_or_default(),
+            )];
+            for (j, cand) in candidates.iter().enumerate() {
+                if Some(j) == chosen {
+                    continue;
+                }
+                match cell.plan_grasp(cand, k, Some(j)) {
+                    Ok(mut p) if p.reachable => {
+                        warnings.push(Warning::new(
+                            "unreachable_skipped",
+                            format!(
+                                "{} candidate(s) out of the robot's reach; grasping candidate {j}",
+                                skipped.len()
+                            ),
+                        ));
+                        p.skipped = skipped;
+                        return Ok((Some(p), Some(j)));
+                    }
+                    Ok(p) => skipped.push((j, p.reason.unwrap_or_default())),
+                    Err(e) => skipped.push((j, e.to_string())),
+                }
+            }
+            warnings.push(Warning::new(
+                "unreachable",
+                format!(
+                    "no candidate is within the robot's reach ({})",
+                    first.reason.as_deref().unwrap_or("unknown")
+                ),
+            ));
+            let mut p = first;
+            p.skipped = skipped;
+            Ok((Some(p), None))
+        }
     }
 }
 
