@@ -87,6 +87,12 @@ pub struct PlanArgs {
         allow_hyphen_values = true
     )]
     pub joints: Option<String>,
+    /// Decide N times on the frame (a fresh copy each time, the same seed) and report in
+    /// `timing_ms` the median of runs 2..N per stage (the steady state) and `first_call`, the
+    /// first run's total.
+    #[arg(long, default_value_t = 1, value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub repeat: u32,
     /// TCP (fingertip centre) offset along the flange z axis, metres (with --hand-eye).
     #[arg(long, default_value_t = 0.2, requires = "hand_eye")]
     pub tcp_offset: f64,
@@ -631,9 +637,12 @@ pub struct ClutterJson {
     pub local: Vec<f64>,
 }
 
-/// Stage timings of the decision, milliseconds (file loading excluded).
+/// Stage timings of the decision, milliseconds (file loading excluded); with `--repeat N > 1`,
+/// medians over runs 2..N.
 #[derive(Clone, Debug, Serialize)]
 pub struct TimingJson {
+    /// Plausibility checks and workspace detection.
+    pub workspace: f64,
     /// Clutter map.
     pub clutter: f64,
     /// Object area, k and grasp planning (with the support fit).
@@ -642,6 +651,10 @@ pub struct TimingJson {
     pub push: f64,
     /// The whole decision.
     pub total: f64,
+    /// Total of the first decision of the process (with its per-size set-up).
+    pub first_call: f64,
+    /// Decisions timed.
+    pub runs: u32,
 }
 
 /// The workspace the decision was planned in.
@@ -748,10 +761,13 @@ pub fn plan_struct(
         },
         candidates: trace.candidates.iter().map(CandidateJson::from).collect(),
         timing_ms: TimingJson {
+            workspace: t.workspace_ms,
             clutter: t.clutter_ms,
             grasp: t.grasp_ms,
             push: t.push_ms,
             total: t.total_ms,
+            first_call: t.total_ms,
+            runs: 1,
         },
         load_ms,
         chosen: trace.chosen,
@@ -804,10 +820,26 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
     picker.set_robot(robot_cell(args)?);
-    let loaded = load_frame(args)?;
+    // The clutter map's per-size set-up (shared by every model of the process) is built on a
+    // second thread while the files load.
+    let camera = match &args.dir {
+        Some(d) => d.join("camera.json"),
+        None => args.camera.clone().unwrap_or_default(),
+    };
+    let warm = std::thread::spawn(move || {
+        if let Ok(k) = CameraIntrinsics::from_json_file(&camera)
+            && let Ok(fc) = dispick::clutter::FeatureCongestion::new(Default::default())
+        {
+            let _ = fc.prepare(k.width, k.height);
+        }
+    });
+    let loaded = load_frame(args);
+    let _ = warm.join();
+    let loaded = loaded?;
     if loaded.auto_workspace {
         picker.set_auto_workspace(Some(Default::default()));
     }
+    let pristine = loaded.frame.clone();
     let (decision, trace) = picker
         .decide_traced(&loaded.frame)
         .map_err(|source| match source {
@@ -820,13 +852,46 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
                 source,
             },
         })?;
-    let doc = plan_struct(
+    let mut doc = plan_struct(
         &decision,
         &trace,
         args.variant,
         &loaded.frame,
         loaded.load_ms,
     );
+    if args.repeat > 1 {
+        let mut runs: Vec<dispick::StageTimings> = Vec::with_capacity(args.repeat as usize - 1);
+        for _ in 1..args.repeat {
+            picker.reset();
+            let f = pristine.clone();
+            let (_, t) = picker
+                .decide_traced(&f)
+                .map_err(|source| CliError::Decision {
+                    context: loaded.label.clone(),
+                    source,
+                })?;
+            runs.push(t.timing);
+        }
+        let med = |g: fn(&dispick::StageTimings) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(g).collect();
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            if n % 2 == 1 {
+                v[n / 2]
+            } else {
+                0.5 * (v[n / 2 - 1] + v[n / 2])
+            }
+        };
+        doc.timing_ms = TimingJson {
+            workspace: med(|t| t.workspace_ms),
+            clutter: med(|t| t.clutter_ms),
+            grasp: med(|t| t.grasp_ms),
+            push: med(|t| t.push_ms),
+            total: med(|t| t.total_ms),
+            first_call: trace.timing.total_ms,
+            runs: args.repeat,
+        };
+    }
     let mut files = Vec::new();
     if let Some(p) = &args.overlay {
         let img = crate::overlay::render(&loaded.frame, &decision, &trace, args.overlay_candidates);

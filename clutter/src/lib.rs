@@ -255,6 +255,18 @@ impl FeatureCongestion {
         })?)
     }
 
+    /// Builds (or finds) the per-size set-up of `width` x `height` images now, so that the first
+    /// frame of that size costs no more than the following ones: call it at start-up with the
+    /// camera's resolution. The set-up is shared by every model of the process.
+    pub fn prepare(&self, width: u32, height: u32) -> Result<()> {
+        self.check_size(width, height)?;
+        let plan = pipeline::shared_plan(&self.params, width as usize, height as usize);
+        if let Ok(mut ws) = self.cache.lock() {
+            ws.bufs.plan = Some(plan);
+        }
+        Ok(())
+    }
+
     /// The FC map of `rgb`.  Reuses a workspace held by the model (a fresh one when another
     /// thread holds it); [`clutter_map_with`](Self::clutter_map_with) takes your own.
     pub fn clutter_map(&self, rgb: &RgbImage) -> Result<ClutterMap> {

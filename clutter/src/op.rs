@@ -149,6 +149,11 @@ impl Op1d<f64> {
                 }
             }
         }
+        Op1d::from_entries(n_in, n_out, entries)
+    }
+
+    /// The operator with the non-zero weights `(output, input, weight)`.
+    fn from_entries(n_in: usize, n_out: usize, entries: Vec<(usize, usize, f64)>) -> Self {
         let mut lo = vec![usize::MAX; n_out];
         let mut hi = vec![0usize; n_out];
         for &(o, i, _) in &entries {
@@ -284,13 +289,47 @@ impl Op1d<f64> {
     }
 
     /// Composition `self ∘ first` (apply `first`, then `self`).
+    ///
+    /// The sparse product of the two weight matrices, summed in the order
+    /// `self.apply_vec(&first.apply_vec(x))` would sum them, so the weights are the same bits
+    /// as probing the composition with impulses (which took most of the per-size set-up).
     pub(crate) fn after(&self, first: &Op1d<f64>) -> Op1d<f64> {
-        Op1d::probe(first.n_in, 4 * (first.width + self.width) + 8, |x| {
-            self.apply_vec(&first.apply_vec(x))
-        })
+        let mut entries = Vec::new();
+        let mut acc: Vec<f64> = Vec::new();
+        for o in 0..self.n_out {
+            let s = self.starts[o];
+            let rows = (s..s + self.width).take_while(|&r| r < first.n_out);
+            let (mut lo, mut hi) = (usize::MAX, 0usize);
+            for r in rows.clone() {
+                lo = lo.min(first.starts[r]);
+                hi = hi.max((first.starts[r] + first.width).min(first.n_in));
+            }
+            if lo >= hi {
+                continue;
+            }
+            acc.clear();
+            acc.resize(hi - lo, 0.0);
+            for r in rows {
+                let w2 = self.weights[o * self.width + (r - s)];
+                let fs = first.starts[r];
+                for jj in 0..first.width {
+                    if fs + jj < first.n_in {
+                        acc[fs + jj - lo] += w2 * first.weights[r * first.width + jj];
+                    }
+                }
+            }
+            entries.extend(
+                acc.iter()
+                    .enumerate()
+                    .filter(|(_, v)| **v != 0.0)
+                    .map(|(k, &v)| (o, lo + k, v)),
+            );
+        }
+        Op1d::from_entries(first.n_in, self.n_out, entries)
     }
 
-    /// Apply to a vector (slow, for building and testing).
+    /// Apply to a vector (slow, for testing).
+    #[cfg(test)]
     pub(crate) fn apply_vec(&self, x: &[f64]) -> Vec<f64> {
         (0..self.n_out)
             .map(|o| {
@@ -565,6 +604,40 @@ pub(crate) fn y_taps<T: Real>(op: &Op1d<T>, o: usize) -> (usize, &[T]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sparse-product composition gives the same weights, bit for bit, as probing the
+    /// composed map with impulses (the former implementation), on the pyramid's upsampling
+    /// chains of odd and even sizes.
+    #[test]
+    fn composition_matches_probing_bit_for_bit() {
+        let k5 = [0.05, 0.25, 0.4, 0.25, 0.05];
+        for n in [7usize, 60, 61, 121, 160, 241] {
+            let one = |n: usize| Op1d::probe(n, 6, |x| conv_refl(&zero_insert(x), &k5));
+            let mut fast = one(n);
+            let mut slow = one(n);
+            for _ in 0..3 {
+                let next = one(fast.n_out);
+                let probed = Op1d::probe(slow.n_in, 4 * (slow.width + next.width) + 8, |x| {
+                    next.apply_vec(&slow.apply_vec(x))
+                });
+                fast = next.after(&fast);
+                slow = probed;
+                assert_eq!(
+                    (fast.n_in, fast.n_out, fast.width),
+                    (slow.n_in, slow.n_out, slow.width)
+                );
+                assert_eq!(fast.starts, slow.starts, "n = {n}");
+                assert!(
+                    fast.weights
+                        .iter()
+                        .zip(&slow.weights)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "n = {n}"
+                );
+                assert_eq!((fast.interior, fast.offset), (slow.interior, slow.offset));
+            }
+        }
+    }
 
     #[test]
     fn refl_is_reflect_101() {

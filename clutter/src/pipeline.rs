@@ -179,6 +179,37 @@ fn crop(mut o: Op1d<f64>, n: usize) -> Op1d<f64> {
     o
 }
 
+/// Plans built in this process, most recent last (a few sizes at most: cameras rarely change).
+static PLANS: std::sync::Mutex<Vec<std::sync::Arc<Plan>>> = std::sync::Mutex::new(Vec::new());
+
+/// The plan of `(p, w, h)`, shared by every model and workspace of the process: the per-size
+/// set-up is paid once per process and size, not once per [`crate::FeatureCongestion`].
+pub(crate) fn shared_plan(p: &FcParams, w: usize, h: usize) -> std::sync::Arc<Plan> {
+    const KEEP: usize = 4;
+    let hit = |v: &Vec<std::sync::Arc<Plan>>| {
+        v.iter()
+            .find(|pl| pl.w == w && pl.h == h && pl.params == *p)
+            .cloned()
+    };
+    if let Ok(v) = PLANS.lock()
+        && let Some(pl) = hit(&v)
+    {
+        return pl;
+    }
+    // Built outside the lock (another thread may build the same plan meanwhile: both are equal).
+    let pl = std::sync::Arc::new(Plan::new(p, w, h));
+    if let Ok(mut v) = PLANS.lock() {
+        if let Some(existing) = hit(&v) {
+            return existing;
+        }
+        if v.len() >= KEEP {
+            v.remove(0);
+        }
+        v.push(pl.clone());
+    }
+    pl
+}
+
 /// Per-size plan for all levels.
 pub(crate) struct Plan {
     /// The parameters the operators were built for.
@@ -234,7 +265,7 @@ pub(crate) struct LevelBufs {
 /// Reusable buffers (see [`crate::FcWorkspace`]).
 #[derive(Default)]
 pub(crate) struct Buffers {
-    pub plan: Option<Plan>,
+    pub plan: Option<std::sync::Arc<Plan>>,
     pub levels: Vec<LevelBufs>,
     t64: Vec<f64>,
     t32: Vec<f32>,
@@ -448,7 +479,7 @@ pub(crate) fn compute(
         .as_ref()
         .is_none_or(|pl| pl.w != w || pl.h != h || pl.params != *p)
     {
-        b.plan = Some(Plan::new(p, w, h));
+        b.plan = Some(shared_plan(p, w, h));
     }
     let Buffers {
         plan,
