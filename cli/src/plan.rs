@@ -87,6 +87,11 @@ pub struct PlanArgs {
         allow_hyphen_values = true
     )]
     pub joints: Option<String>,
+    /// Fill depth holes on the colour side: the clutter map sees, where depth is missing, the
+    /// colour of the nearest pixel with depth (for sensors that leave the colour black there).
+    /// Grasps and pushes always treat missing depth as unknown.
+    #[arg(long)]
+    pub fill_holes: bool,
     /// Decide N times on the frame (a fresh copy each time, the same seed) and report in
     /// `timing_ms` the median of runs 2..N per stage (the steady state) and `first_call`, the
     /// first run's total.
@@ -820,6 +825,7 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
     picker.set_robot(robot_cell(args)?);
+    picker.set_fill_colour_holes(args.fill_holes);
     // The clutter map's per-size set-up (shared by every model of the process) is built on a
     // second thread while the files load.
     let camera = match &args.dir {

@@ -35,6 +35,7 @@ mod detect;
 mod error;
 mod frame;
 mod geometry;
+mod holes;
 mod io;
 mod quality;
 mod traits;
@@ -47,6 +48,7 @@ pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect
 pub use error::{Error, Result};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};
+pub use holes::fill_colour_holes;
 pub use image::RgbImage;
 pub use io::load_rgb;
 pub use nalgebra::{Isometry3, Point3, Vector3};

@@ -122,6 +122,7 @@ pub struct Picker {
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
+    fill_holes: bool,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -150,6 +151,7 @@ pub struct PickerBuilder {
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
+    fill_holes: bool,
     seed: u64,
 }
 
@@ -211,6 +213,14 @@ impl PickerBuilder {
         self
     }
 
+    /// Compute the clutter map on a colour image whose depth holes are filled from the nearest
+    /// pixel with depth ([`dispick_core::fill_colour_holes`]); default off. Only the clutter
+    /// side: grasps and pushes keep missing depth as unknown.
+    pub fn fill_colour_holes(mut self, on: bool) -> Self {
+        self.fill_holes = on;
+        self
+    }
+
     /// Base seed of every random choice.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -249,6 +259,7 @@ impl PickerBuilder {
             auto_workspace: self.auto_workspace,
             plausibility: self.plausibility,
             robot: self.robot,
+            fill_holes: self.fill_holes,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -292,6 +303,7 @@ impl Picker {
             auto_workspace: None,
             plausibility: Some(PlausibilityParams::default()),
             robot: None,
+            fill_holes: false,
             seed: 0,
         }
     }
@@ -357,6 +369,12 @@ impl Picker {
         self.robot = cell;
     }
 
+    /// Turns colour hole filling for the clutter map on or off (see
+    /// [`PickerBuilder::fill_colour_holes`]).
+    pub fn set_fill_colour_holes(&mut self, on: bool) {
+        self.fill_holes = on;
+    }
+
     /// Turns workspace detection on or off (see [`PickerBuilder::auto_workspace`]).
     pub fn set_auto_workspace(&mut self, params: Option<WorkspaceDetectParams>) {
         self.auto_workspace = params;
@@ -406,7 +424,12 @@ impl Picker {
         let needs_clutter = self.compute_clutter || self.params.disperse;
         let clutter_map = if needs_clutter {
             let t = Instant::now();
-            let m = self.clutter.clutter_map(frame.rgb())?;
+            let m = if self.fill_holes {
+                let (rgb, _) = dispick_core::fill_colour_holes(frame.rgb(), frame.depth())?;
+                self.clutter.clutter_map(&rgb)?
+            } else {
+                self.clutter.clutter_map(frame.rgb())?
+            };
             timing.clutter_ms = ms(t);
             Some(Arc::new(m))
         } else {

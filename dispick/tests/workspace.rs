@@ -324,3 +324,44 @@ fn garbage_frames_are_rejected_never_answered_confidently() {
         t.warnings
     );
 }
+
+#[test]
+fn colour_hole_filling_removes_the_clutter_of_black_hole_patches() {
+    // A grey table with one box; a black patch where the sensor gave no depth.
+    let (w, h) = (W, H);
+    let k = CameraIntrinsics::new(180.0, 180.0, 99.5, 79.5, w, h).unwrap();
+    let hole = |u: u32, v: u32| (120..160).contains(&u) && (60..100).contains(&v);
+    let mut z = vec![FLOOR; (w * h) as usize];
+    for v in 0..h {
+        for u in 0..w {
+            if (40..70).contains(&u) && (50..90).contains(&v) {
+                z[(v * w + u) as usize] = FLOOR - 0.05;
+            }
+            if hole(u, v) {
+                z[(v * w + u) as usize] = f32::NAN;
+            }
+        }
+    }
+    let rgb = RgbImage::from_fn(w, h, |u, v| {
+        if hole(u, v) {
+            image::Rgb([0, 0, 0])
+        } else if (40..70).contains(&u) && (50..90).contains(&v) {
+            image::Rgb([200, 60, 40])
+        } else {
+            image::Rgb([128, 128, 136])
+        }
+    });
+    let f = RgbdFrame::new(rgb, DepthImage::from_metres(w, h, z).unwrap(), k).unwrap();
+    let local = |fill: bool| {
+        let mut p = Picker::variant(Variant::DisperseGrasp, 0).unwrap();
+        p.set_fill_colour_holes(fill);
+        let (_, t) = p.decide_traced(&f).unwrap();
+        let m = t.clutter_map.unwrap();
+        m.local_disc(Pixel::new(140.0, 80.0), 25.0).unwrap()
+    };
+    let (raw, filled) = (local(false), local(true));
+    assert!(
+        filled < 0.5 * raw,
+        "hole clutter {raw} -> {filled} after filling"
+    );
+}
