@@ -22,6 +22,10 @@ pub struct PlaneFitParams {
     pub inlier_threshold_m: f64,
     /// Valid pixels sub-sampled for the fit (the plane is then applied to every pixel).
     pub max_points: usize,
+    /// Points (an even sub-sample of the fit's points) on which each hypothesis is scored; the
+    /// least-squares refinement then uses all of them. Scoring 300 hypotheses on 20 000 points
+    /// was the larger part of the support fit.
+    pub score_points: usize,
     /// Seed of the random hypotheses.
     pub seed: u64,
 }
@@ -32,6 +36,7 @@ impl Default for PlaneFitParams {
             iterations: 300,
             inlier_threshold_m: 0.01,
             max_points: 20_000,
+            score_points: 5_000,
             seed: 0,
         }
     }
@@ -39,7 +44,7 @@ impl Default for PlaneFitParams {
 
 impl PlaneFitParams {
     fn validate(&self) -> Result<()> {
-        if self.iterations == 0 || self.max_points < 3 {
+        if self.iterations == 0 || self.max_points < 3 || self.score_points < 3 {
             return Err(Error::InvalidParameter(
                 "plane fit needs at least one iteration and three points".into(),
             ));
@@ -485,6 +490,7 @@ pub fn fit_plane_ransac(
     }
     let thr = params.inlier_threshold_m;
     let behind_margin = 3.0 * thr;
+    let score_stride = pts.len().div_ceil(params.score_points).max(1);
     let mut best: Option<(i64, Vector3<f64>, f64)> = None;
     for _ in 0..params.iterations {
         let a = pts[rng.gen_range(0..pts.len())];
@@ -500,7 +506,7 @@ pub fn fit_plane_ransac(
         // Orient toward the camera so that "behind" (farther than the plane) is negative.
         let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
         let (mut inl, mut behind) = (0usize, 0usize);
-        for p in pts {
+        for p in pts.iter().step_by(score_stride) {
             let s = n.dot(&p.coords) - off;
             if s.abs() < thr {
                 inl += 1;

@@ -1,0 +1,117 @@
+//! Workspace detection, plausibility checks, the clutter map's per-size set-up, the robot step
+//! and the full decision with `--workspace auto` (the default of `dispick plan`), single thread.
+//!
+//! Frames: every frame of `../shared/data/rgbd` of 640×480 and the 516×386 PhoXi bins (skipped
+//! when `../shared` is absent); file loading excluded.
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use dispick::core::{
+    PlausibilityParams, RgbdFrame, WorkspaceDetectParams, assess_frame, detect_workspace,
+};
+use dispick::robot::{CameraMount, DEFAULT_JOINTS, RobotCell, ur_model};
+use dispick::{Picker, Variant};
+use nalgebra::{Isometry3, Translation3};
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+fn frames() -> Vec<(String, RgbdFrame)> {
+    let root = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/rgbd"
+    ));
+    if !root.is_dir() {
+        eprintln!("skipping: ../shared absent");
+        return Vec::new();
+    }
+    let mut dirs: Vec<_> = std::fs::read_dir(root)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("camera.json").exists())
+        .collect();
+    dirs.sort();
+    dirs.into_iter()
+        .filter_map(|d| {
+            let f = RgbdFrame::load_dir(&d).ok()?;
+            let name = d.file_name()?.to_string_lossy().into_owned();
+            let keep = (f.width(), f.height()) == (640, 480) || name.contains("phoxi");
+            keep.then_some((name, f))
+        })
+        .collect()
+}
+
+fn stages(c: &mut Criterion) {
+    let frames = frames();
+    let mut g = c.benchmark_group("workspace");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    for (name, frame) in &frames {
+        frame.support().unwrap();
+        g.bench_function(format!("detect/{name}"), |b| {
+            b.iter(|| black_box(detect_workspace(frame, &WorkspaceDetectParams::default())))
+        });
+        g.bench_function(format!("assess/{name}"), |b| {
+            b.iter(|| black_box(assess_frame(frame, &PlausibilityParams::default())))
+        });
+        g.bench_function(format!("support_fit/{name}"), |b| {
+            b.iter_batched(
+                || frame.clone().with_background(Default::default()).unwrap(),
+                |f| black_box(f.support().map(|s| s.depth().len())),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+fn setup(c: &mut Criterion) {
+    // Six sizes cycled through a cache of four: every call builds the per-size set-up.
+    let fc = dispick::clutter::FeatureCongestion::new(Default::default()).unwrap();
+    let mut i = 0u32;
+    let mut g = c.benchmark_group("clutter_setup");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.bench_function("640x480", |b| {
+        b.iter(|| {
+            i = (i + 1) % 6;
+            black_box(fc.prepare(640 + i, 480))
+        })
+    });
+    g.finish();
+}
+
+fn decisions(c: &mut Criterion) {
+    let frames = frames();
+    let mut g = c.benchmark_group("plan_auto");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let mount = CameraMount::ToBase(Isometry3::from_parts(
+        Translation3::new(0.8, 0.0, 0.8),
+        dispick::robot_kinematics::top_down_rotation(0.0),
+    ));
+    for (name, frame) in &frames {
+        for robot in [false, true] {
+            let mut picker = Picker::variant(Variant::DisperseGrasp, 0).unwrap();
+            picker.set_auto_workspace(Some(WorkspaceDetectParams::default()));
+            if robot {
+                let ur10 = ur_model("ur10").unwrap();
+                picker.set_robot(Some(
+                    RobotCell::new("ur10", ur10, 0.2, mount, DEFAULT_JOINTS).unwrap(),
+                ));
+            }
+            let label = if robot { "with_robot" } else { "decide" };
+            g.bench_function(format!("{label}/{name}"), |b| {
+                b.iter_batched(
+                    || frame.clone(),
+                    |f| black_box(picker.decide_traced(&f).map(|r| r.1.timing)),
+                    BatchSize::LargeInput,
+                )
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, stages, setup, decisions);
+criterion_main!(benches);
