@@ -306,12 +306,14 @@ fn caption(img: &mut RgbImage, decision: &Decision, trace: &DecisionTrace) {
         line += &format!("  LOCAL {}", l.join(" "));
     }
     line += &format!("  K {}", trace.k);
-    let legend: [(&str, Rgb<u8>); 5] = [
+    let legend: [(&str, Rgb<u8>); 7] = [
         ("CHOSEN  ", CHOSEN),
         ("TOP-N  ", CHECKED),
         ("OTHERS  ", OTHER),
         ("PUSH  ", PUSH),
-        ("FREEST", FREEST),
+        ("FREEST  ", FREEST),
+        ("WORKSPACE  ", WORKSPACE),
+        ("WALL", WALL),
     ];
     let legend_len: String = legend.iter().map(|(t, _)| *t).collect();
     let w = img.width();

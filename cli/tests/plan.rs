@@ -677,3 +677,38 @@ fn hand_eye_gives_reachable_ur10_joints() {
     let out = run(&["plan", s(&t.0), "--hand-eye", s(&he), "--joints", "1,2,3"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Garbage that used to give "done: empty" or a confident grasp: a focal length of 1e-300, depth
+/// of 1e30 m everywhere, ten valid pixels. Each exits 2 and prints no decision.
+#[test]
+fn garbage_frames_exit_2_without_a_decision() {
+    let cases: Vec<(&str, String, Vec<f32>)> = vec![
+        (
+            "fx",
+            r#"{"fx": 1e-300, "fy": 1e-300, "cx": 79.5, "cy": 59.5, "width": 160, "height": 120}"#
+                .into(),
+            scene_depth(),
+        ),
+        ("far", camera_json(W, H, ""), vec![1e30; (W * H) as usize]),
+        ("ten", camera_json(W, H, ""), {
+            let mut z = vec![0.0f32; (W * H) as usize];
+            for (i, v) in z.iter_mut().enumerate().take(10) {
+                *v = 0.6 + i as f32 * 1e-3;
+            }
+            z
+        }),
+    ];
+    for (name, cam, z) in cases {
+        let t = scene_dir(&format!("garbage-{name}"));
+        std::fs::write(t.path("camera.json"), cam).unwrap();
+        write_npy(&t.path("depth.npy"), W, H, z);
+        let out = run(&["plan", s(&t.0)]);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        assert!(out.stdout.is_empty(), "{name}");
+    }
+}
