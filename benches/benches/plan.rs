@@ -61,7 +61,7 @@ fn full_decision(c: &mut Criterion) {
     }
     g.finish();
     // Where the time goes: the median of each stage over every timed call.
-    eprintln!("stage medians, ms (clutter / grasp / push / total):");
+    eprintln!("stage medians, ms (checks + workspace / clutter / grasp / push / total):");
     for (name, seen) in &stages {
         let med = |f: fn(&StageTimings) -> f64| {
             let mut x: Vec<f64> = seen.iter().map(f).collect();
@@ -69,7 +69,8 @@ fn full_decision(c: &mut Criterion) {
             x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
         };
         eprintln!(
-            "  {name:42} {:7.1} {:7.1} {:7.1} {:7.1}",
+            "  {name:42} {:7.1} {:7.1} {:7.1} {:7.1} {:7.1}",
+            med(|t| t.workspace_ms),
             med(|t| t.clutter_ms),
             med(|t| t.grasp_ms),
             med(|t| t.push_ms),

@@ -34,6 +34,9 @@ pub struct PlausibilityParams {
     pub min_support_fraction: f64,
     /// A smaller share of valid pixels on the support is a warning.
     pub warn_support_fraction: f64,
+    /// A support plane tilted more than this against the optical axis, degrees, is a warning:
+    /// grasps are planned along the camera axis, which is then not top-down in the world.
+    pub warn_tilt_deg: f64,
 }
 
 impl Default for PlausibilityParams {
@@ -48,6 +51,7 @@ impl Default for PlausibilityParams {
             support_band_m: 0.01,
             min_support_fraction: 0.05,
             warn_support_fraction: 0.15,
+            warn_tilt_deg: 30.0,
         }
     }
 }
@@ -232,6 +236,17 @@ pub fn assess_frame(
                 "only {:.1} % of the valid pixels lie on the support (residual {:.1} mm)",
                 100.0 * support_fraction,
                 1e3 * support_residual
+            ),
+        ));
+    }
+    if let Some(t) = quality.plane_tilt_deg
+        && t > params.warn_tilt_deg
+    {
+        warnings.push(Warning::new(
+            "tilted_camera",
+            format!(
+                "the support is tilted {t:.0} degrees against the optical axis: grasps are \
+                 planned along the camera axis, not top-down in the world"
             ),
         ));
     }

@@ -232,7 +232,12 @@ fn shared_masked_frames_grasp_objects_with_the_detected_workspace() {
         if name.contains("phoxi") {
             assert_eq!(d.kind, WorkspaceKind::Bin, "{name}");
         }
-        assert!(trace.warnings.is_empty(), "{name}: {:?}", trace.warnings);
+        // The M2T2 frame looks at the table at a steep slant (62 degrees): said, not fatal.
+        let tilted = trace.quality.and_then(|q| q.plane_tilt_deg).unwrap_or(0.0) > 30.0;
+        assert_eq!(name.contains("m2t2"), tilted, "{name}");
+        let codes: Vec<&str> = trace.warnings.iter().map(|w| w.code.as_str()).collect();
+        let expected: &[&str] = if tilted { &["tilted_camera"] } else { &[] };
+        assert_eq!(codes, expected, "{name}: {:?}", trace.warnings);
         let q = trace.quality.expect("quality measured");
         assert!(
             q.support_fraction > 0.2 && q.support_residual_m < 0.006,
