@@ -127,7 +127,10 @@ fn out_of_reach_is_reported_and_a_reachable_candidate_is_taken_instead() {
     // At the edge of the reach, the candidates on the far side are out of it: the first
     // reachable candidate in ranking order is grasped instead, the skipped ones named.
     let mut found = false;
-    for x in (120..150).map(|c| c as f64 * 0.01) {
+    // The camera in front of or behind the base (image +u along base +x), so that whichever box
+    // the chosen candidate is on, some position puts it just out of reach with another box in it.
+    let xs = (100..170).flat_map(|c| [c as f64 * 0.01, -(c as f64) * 0.01]);
+    for x in xs {
         let mut picker = Picker::variant(Variant::GraspOptim, 1).unwrap();
         picker.set_robot(Some(cell(camera_at(x), DEFAULT_JOINTS)));
         let (decision, trace) = picker.decide_traced(&frame()).unwrap();

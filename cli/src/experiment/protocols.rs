@@ -1,5 +1,6 @@
 //! The paper's experiments and the VGN benchmark: configurations, summaries, tables and plots.
 
+use super::causes::{CauseSummary, analyse};
 use super::episode::{HeapSetup, Protocol, removed};
 use super::plots;
 use super::records::{HeapKey, TrialRecord};
@@ -28,6 +29,9 @@ pub enum Experiment {
     Vgn,
     /// Calibration of Disperse+Grasp's clutter thresholds: GS over T_global x T_local.
     ThresholdSweep,
+    /// The isolated-object ceiling: one object per heap, each kind of the default mix in turn,
+    /// first grasp only.
+    Singles,
 }
 
 impl Experiment {
@@ -40,6 +44,7 @@ impl Experiment {
             Experiment::ClutterEffect => "clutter-effect",
             Experiment::Vgn => "vgn",
             Experiment::ThresholdSweep => "threshold-sweep",
+            Experiment::Singles => "singles",
         }
     }
 
@@ -50,12 +55,13 @@ impl Experiment {
             Experiment::KAblation | Experiment::ClutterEffect => 500,
             Experiment::GdiSweep | Experiment::ThresholdSweep => 100,
             Experiment::Vgn => 100,
+            Experiment::Singles => 260,
         }
     }
 }
 
 /// LCT values of the sweep, metres.
-pub const SWEEP_LCT_M: [f64; 4] = [0.015, 0.025, 0.035, 0.045];
+pub const SWEEP_LCT_M: [f64; 6] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065];
 /// HCT values of the sweep, metres.
 pub const SWEEP_HCT_M: [f64; 5] = [0.005, 0.01, 0.02, 0.03, 0.04];
 /// T_global values of the threshold sweep.
@@ -65,10 +71,19 @@ pub const SWEEP_T_LOCAL: [f64; 3] = [3.5, 4.5, 5.5];
 /// Seeds of the VGN protocol.
 pub const VGN_SEEDS: u64 = 5;
 
-fn variant_config(v: Variant, trials: usize, base_seed: u64, setup: &HeapSetup) -> Config {
+fn variant_config(
+    v: Variant,
+    trials: usize,
+    base_seed: u64,
+    setup: &HeapSetup,
+    config: Option<&Path>,
+) -> Config {
+    let config = config.map(Path::to_path_buf);
     Config {
         label: v.name().into(),
-        make: Box::new(move |seed| Picker::variant(v, seed).map_err(|e| e.to_string())),
+        make: Box::new(move |seed| {
+            crate::plan::build_picker(v, seed, config.as_deref()).map_err(|e| e.to_string())
+        }),
         setup: setup.clone(),
         trials,
         per_heap: false,
@@ -103,12 +118,19 @@ fn optim_with(
     }
 }
 
-/// The configurations of an experiment.
-pub fn configs(e: Experiment, trials: usize, base_seed: u64, setup: &HeapSetup) -> Vec<Config> {
+/// The configurations of an experiment. `config` (a `params.toml` as `dispick plan --config`
+/// reads it) overlays every variant-based configuration (table, clutter-effect, vgn).
+pub fn configs(
+    e: Experiment,
+    trials: usize,
+    base_seed: u64,
+    setup: &HeapSetup,
+    config: Option<&Path>,
+) -> Vec<Config> {
     match e {
         Experiment::Table => Variant::ALL
             .iter()
-            .map(|&v| variant_config(v, trials, base_seed, setup))
+            .map(|&v| variant_config(v, trials, base_seed, setup, config))
             .collect(),
         Experiment::KAblation => {
             let mut c: Vec<Config> = [5usize, 10, 15, 20]
@@ -199,19 +221,42 @@ pub fn configs(e: Experiment, trials: usize, base_seed: u64, setup: &HeapSetup) 
             }
             c
         }
-        Experiment::ClutterEffect => [Variant::GraspOptimAdaptive, Variant::DisperseGrasp]
-            .iter()
-            .map(|&v| variant_config(v, trials, base_seed, setup))
-            .collect(),
+        Experiment::Singles => {
+            let setup = HeapSetup {
+                protocol: Protocol::Singles,
+                ..setup.clone()
+            };
+            Variant::ALL
+                .iter()
+                .map(|&v| {
+                    let mut c = variant_config(v, trials, base_seed, &setup, config);
+                    c.per_heap = true;
+                    c
+                })
+                .collect()
+        }
+        Experiment::ClutterEffect => [
+            Variant::GraspOptimAdaptive,
+            Variant::DisperseGrasp,
+            Variant::DisperseGraspPlus,
+        ]
+        .iter()
+        .map(|&v| variant_config(v, trials, base_seed, setup, config))
+        .collect(),
         Experiment::Vgn => {
             let setup = HeapSetup {
                 protocol: Protocol::Vgn,
                 ..setup.clone()
             };
             let mut c = Vec::new();
-            for v in [Variant::GraspOptimAdaptive, Variant::DisperseGrasp] {
+            for v in [
+                Variant::GraspOptimAdaptive,
+                Variant::DisperseGrasp,
+                Variant::DisperseGraspPlus,
+            ] {
                 for s in 0..VGN_SEEDS {
-                    let mut cfg = variant_config(v, trials, base_seed.wrapping_add(s), &setup);
+                    let mut cfg =
+                        variant_config(v, trials, base_seed.wrapping_add(s), &setup, config);
                     cfg.label = format!("{}/seed{s}", v.name());
                     cfg.per_heap = true;
                     c.push(cfg);
@@ -235,6 +280,8 @@ pub struct ConfigSummary {
     pub declutter_rate: f64,
     /// Per objects-in-scene bin (1-5, 6-10, 11-15, 16-20): metrics.
     pub by_objects: Vec<(String, Metrics)>,
+    /// Failure causes, success per object kind, push effect, failure prediction.
+    pub causes: CauseSummary,
 }
 
 /// Everything an experiment writes into `summary.json`.
@@ -294,6 +341,7 @@ pub fn summarise(
                 0.0
             },
             by_objects,
+            causes: analyse(&recs, &BINS, bin_of),
         });
     }
     Ok(Summary {
@@ -386,6 +434,12 @@ pub fn write_outputs(e: Experiment, s: &Summary, out: &Path) -> Result<(), Strin
             }
         }
     }
+    let rows: Vec<(&str, &CauseSummary)> = s
+        .configs
+        .iter()
+        .map(|c| (c.config.as_str(), &c.causes))
+        .collect();
+    md.push_str(&super::causes::markdown(&rows));
     write_atomic(&out.join("results.md"), md.as_bytes())?;
     plot(e, s, out)
 }
@@ -429,15 +483,38 @@ fn plot(e: Experiment, s: &Summary, out: &Path) -> Result<(), String> {
             .collect()
     };
     match e {
-        Experiment::Table => plots::bars(
-            &out.join("table1.png"),
-            "Table I: grasp success, multi-pick and GS without multi-picks (95 % CI)",
+        Experiment::Table => {
+            // The paper's simulation results (Table I): GS, MPC, GS_wm per variant.
+            let paper = |label: &str| -> Option<[f64; 3]> {
+                match label {
+                    "baseline" => Some([75.2, 3.7, 71.5]),
+                    "grasp-optim" => Some([77.5, 3.5, 74.0]),
+                    "grasp-optim-adaptive" => Some([80.9, 1.9, 79.0]),
+                    "disperse-grasp" => Some([84.2, 0.4, 83.8]),
+                    _ => None,
+                }
+            };
+            let reference: Vec<Vec<Option<f64>>> = (0..3)
+                .map(|k| labels.iter().map(|l| paper(l).map(|p| p[k])).collect())
+                .collect();
+            plots::bars_with_reference(
+                &out.join("table1.png"),
+                "Table I: GS, MPC and GS_wm (95 % CI); outlines: the paper's simulation",
+                &labels,
+                &[
+                    ("GS %", tri(|m| &m.gs)),
+                    ("MPC %", tri(|m| &m.mpc)),
+                    ("GS_wm %", tri(|m| &m.gs_wm)),
+                ],
+                &reference,
+                "percent",
+            )
+        }
+        Experiment::Singles => plots::bars(
+            &out.join("singles.png"),
+            "Isolated objects: first-grasp success (95 % CI)",
             &labels,
-            &[
-                ("GS %", tri(|m| &m.gs)),
-                ("MPC %", tri(|m| &m.mpc)),
-                ("GS_wm %", tri(|m| &m.gs_wm)),
-            ],
+            &[("GS %", tri(|m| &m.gs)), ("GS_wm %", tri(|m| &m.gs_wm))],
             "percent",
         ),
         Experiment::KAblation => {
