@@ -47,9 +47,11 @@ pub struct PlanArgs {
     /// metres.
     #[arg(long, value_name = "plane|FILE.npy|METRES", default_value = "plane")]
     pub background: String,
-    /// Workspace rectangle u0,v0,u1,v1 in pixels (half-open; default the whole image).
-    #[arg(long, value_name = "u0,v0,u1,v1")]
-    pub workspace: Option<String>,
+    /// Workspace: `auto` detects the support's visible extent and the walls of a bin or tray
+    /// around it and plans inside, a wall margin away from them; `none` is the whole image;
+    /// `u0,v0,u1,v1` a pixel rectangle (half-open).
+    #[arg(long, value_name = "auto|none|u0,v0,u1,v1", default_value = "auto")]
+    pub workspace: String,
     /// Policy variant.
     #[arg(long, default_value = "disperse-grasp", value_parser = parse_variant)]
     pub variant: Variant,
@@ -69,6 +71,95 @@ pub struct PlanArgs {
     /// Rectangles drawn on the overlay (best first).
     #[arg(long, default_value_t = 10)]
     pub overlay_candidates: usize,
+    /// Hand-eye calibration: JSON with `camera_to_base` (eye-to-hand) or `camera_to_flange`
+    /// (eye-in-hand), a row-major 4x4 rigid transform in metres. Adds the `robot` object (TCP pose
+    /// in the base frame, closest IK solution, reachability, motion time) to the document.
+    #[arg(long, value_name = "HE.json")]
+    pub hand_eye: Option<PathBuf>,
+    /// The arm (with --hand-eye): ur3, ur5, ur10, ur3e, ur5e, ur10e or ur16e.
+    #[arg(long, default_value = "ur10", requires = "hand_eye")]
+    pub robot: String,
+    /// Current joint angles q0,...,q5 in radians (with --hand-eye; required for eye-in-hand,
+    /// default π,−π/2,π/2,−π/2,−π/2,0 for eye-to-hand).
+    #[arg(
+        long,
+        value_name = "q0,...,q5",
+        requires = "hand_eye",
+        allow_hyphen_values = true
+    )]
+    pub joints: Option<String>,
+    /// Fill depth holes on the colour side: the clutter map sees, where depth is missing, the
+    /// colour of the nearest pixel with depth (for sensors that leave the colour black there).
+    /// Grasps and pushes always treat missing depth as unknown.
+    #[arg(long)]
+    pub fill_holes: bool,
+    /// Decide N times on the frame (a fresh copy each time, the same seed) and report in
+    /// `timing_ms` the median of runs 2..N per stage (the steady state) and `first_call`, the
+    /// first run's total.
+    #[arg(long, default_value_t = 1, value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub repeat: u32,
+    /// TCP (fingertip centre) offset along the flange z axis, metres (with --hand-eye).
+    #[arg(long, default_value_t = 0.2, requires = "hand_eye")]
+    pub tcp_offset: f64,
+}
+
+/// Parses `q0,...,q5` (radians).
+pub fn parse_joints(s: &str) -> CliResult<[f64; 6]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(CliError::option(
+            "--joints",
+            format!("{s:?} is not six comma-separated angles in radians"),
+        ));
+    }
+    let mut q = [0.0; 6];
+    for (i, p) in parts.iter().enumerate() {
+        q[i] = p
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| CliError::option("--joints", format!("{p:?} is not a finite angle")))?;
+    }
+    Ok(q)
+}
+
+/// Builds the robot cell of `--hand-eye`, `--robot`, `--joints` and `--tcp-offset`.
+pub fn robot_cell(args: &PlanArgs) -> CliResult<Option<dispick::RobotCell>> {
+    let Some(path) = &args.hand_eye else {
+        return Ok(None);
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::file(path, crate::errors::io_message(&e)))?;
+    let mount = dispick::CameraMount::from_json(&text).map_err(|e| CliError::file(path, e))?;
+    let model = dispick::robot::ur_model(&args.robot).ok_or_else(|| {
+        CliError::option(
+            "--robot",
+            format!(
+                "unknown arm {:?} (one of ur3, ur5, ur10, ur3e, ur5e, ur10e, ur16e)",
+                args.robot
+            ),
+        )
+    })?;
+    let joints = match (&args.joints, mount) {
+        (Some(j), _) => parse_joints(j)?,
+        (None, dispick::CameraMount::ToBase(_)) => dispick::robot::DEFAULT_JOINTS,
+        (None, dispick::CameraMount::ToFlange(_)) => {
+            return Err(CliError::option(
+                "--joints",
+                "an eye-in-hand camera (`camera_to_flange`) needs the current joints",
+            ));
+        }
+    };
+    dispick::RobotCell::new(
+        &args.robot.to_ascii_lowercase(),
+        model,
+        args.tcp_offset,
+        mount,
+        joints,
+    )
+    .map(Some)
+    .map_err(|e| CliError::option("--tcp-offset", e))
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -87,6 +178,8 @@ pub struct LoadedFrame {
     pub label: String,
     /// Time spent reading and checking the files, milliseconds.
     pub load_ms: f64,
+    /// True when the workspace is to be detected (`--workspace auto`).
+    pub auto_workspace: bool,
 }
 
 /// Loads a depth file (`.npy` or 16-bit `.png`) under the one depth-scale rule of
@@ -149,7 +242,7 @@ pub fn parse_workspace(s: &str, width: u32, height: u32) -> CliResult<PixelRect>
     if parts.len() != 4 {
         return Err(CliError::option(
             opt,
-            format!("{s:?} is not u0,v0,u1,v1 (four integers)"),
+            format!("{s:?} is neither `auto`, `none` nor u0,v0,u1,v1 (four integers)"),
         ));
     }
     let mut n = [0u32; 4];
@@ -263,7 +356,9 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
         .map_err(|e| CliError::file(&color, e))?
         .with_background(background)
         .map_err(|e| CliError::option("--background", e))?;
-    if let Some(ws) = &args.workspace {
+    let ws = args.workspace.trim();
+    let auto_workspace = ws == "auto";
+    if !auto_workspace && ws != "none" {
         let r = parse_workspace(ws, frame.width(), frame.height())?;
         frame = frame
             .with_workspace(Workspace::Rect(r))
@@ -273,6 +368,7 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
         frame,
         label,
         load_ms: t0.elapsed().as_secs_f64() * 1e3,
+        auto_workspace,
     })
 }
 
@@ -509,9 +605,12 @@ pub struct ClutterJson {
     pub local: Vec<f64>,
 }
 
-/// Stage timings of the decision, milliseconds (file loading excluded).
+/// Stage timings of the decision, milliseconds (file loading excluded); with `--repeat N > 1`,
+/// medians over runs 2..N.
 #[derive(Clone, Debug, Serialize)]
 pub struct TimingJson {
+    /// Plausibility checks and workspace detection.
+    pub workspace: f64,
     /// Clutter map.
     pub clutter: f64,
     /// Object area, k and grasp planning (with the support fit).
@@ -520,6 +619,24 @@ pub struct TimingJson {
     pub push: f64,
     /// The whole decision.
     pub total: f64,
+    /// Total of the first decision of the process (with its per-size set-up).
+    pub first_call: f64,
+    /// Decisions timed.
+    pub runs: u32,
+}
+
+/// The workspace the decision was planned in.
+#[derive(Clone, Debug, Serialize)]
+pub struct WorkspaceJson {
+    /// `auto` (detected), `none` (the whole image), `rect` (given) or `whole` (detection
+    /// failed; see `warnings`).
+    pub mode: &'static str,
+    /// Bounding rectangle `[u0, v0, u1, v1]` of the workspace, pixels (half-open).
+    pub bounds_px: [u32; 4],
+    /// Workspace pixels.
+    pub pixels: usize,
+    /// What detection found (`null` unless `mode` is `auto`).
+    pub detected: Option<dispick::core::DetectedWorkspace>,
 }
 
 /// Frame size.
@@ -562,6 +679,16 @@ pub struct PlanDocument {
     pub seed: u64,
     /// Frame size.
     pub frame: FrameJson,
+    /// The workspace.
+    pub workspace: WorkspaceJson,
+    /// Plausibility measurements and support quality (inlier fraction, residual, ...).
+    pub quality: Option<dispick::core::FrameQuality>,
+    /// Non-fatal findings about the frame or the decision (empty when none).
+    pub warnings: Vec<dispick::core::Warning>,
+    /// The robot side (with `--hand-eye`): `tcp_base` 4x4, `joints`, `reachable`, `motion_s`,
+    /// `model`, the push end, skipped candidates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<dispick::RobotPlan>,
 }
 
 /// The document `dispick plan` prints, as a JSON value.
@@ -602,10 +729,13 @@ pub fn plan_struct(
         },
         candidates: trace.candidates.iter().map(CandidateJson::from).collect(),
         timing_ms: TimingJson {
+            workspace: t.workspace_ms,
             clutter: t.clutter_ms,
             grasp: t.grasp_ms,
             push: t.push_ms,
             total: t.total_ms,
+            first_call: t.total_ms,
+            runs: 1,
         },
         load_ms,
         chosen: trace.chosen,
@@ -617,6 +747,38 @@ pub fn plan_struct(
             width: frame.width(),
             height: frame.height(),
         },
+        workspace: workspace_json(frame, trace),
+        quality: trace.quality,
+        warnings: trace.warnings.clone(),
+        robot: trace.robot.clone(),
+    }
+}
+
+fn workspace_json(frame: &RgbdFrame, trace: &DecisionTrace) -> WorkspaceJson {
+    let (w, h) = (frame.width(), frame.height());
+    if let Some(d) = &trace.workspace {
+        let b = d.bounds;
+        return WorkspaceJson {
+            mode: "auto",
+            bounds_px: [b.u0, b.v0, b.u1, b.v1],
+            pixels: d.interior_pixels,
+            detected: Some(d.clone()),
+        };
+    }
+    let b = frame
+        .workspace()
+        .and_then(|ws| ws.bounds(w, h))
+        .unwrap_or(PixelRect::full(w, h));
+    let failed = trace.warnings.iter().any(|x| x.code == "no_workspace");
+    WorkspaceJson {
+        mode: match (frame.workspace(), failed) {
+            (Some(_), _) => "rect",
+            (None, true) => "whole",
+            (None, false) => "none",
+        },
+        bounds_px: [b.u0, b.v0, b.u1, b.v1],
+        pixels: frame.workspace_pixel_count(),
+        detected: None,
     }
 }
 
@@ -660,21 +822,80 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     check_plan_outputs(args)?;
     // Validate the configuration before the (slower) loading.
     let mut picker = build_picker(args.variant, args.seed, args.config.as_deref())?;
-    let loaded = load_frame(args)?;
-    let (decision, trace) =
-        picker
-            .decide_traced(&loaded.frame)
-            .map_err(|source| CliError::Decision {
+    picker.set_robot(robot_cell(args)?);
+    picker.set_fill_colour_holes(args.fill_holes);
+    // The clutter map's per-size set-up (shared by every model of the process) is built on a
+    // second thread while the files load.
+    let camera = match &args.dir {
+        Some(d) => d.join("camera.json"),
+        None => args.camera.clone().unwrap_or_default(),
+    };
+    let warm = std::thread::spawn(move || {
+        if let Ok(k) = CameraIntrinsics::from_json_file(&camera)
+            && let Ok(fc) = dispick::clutter::FeatureCongestion::new(Default::default())
+        {
+            let _ = fc.prepare(k.width, k.height);
+        }
+    });
+    let loaded = load_frame(args);
+    let _ = warm.join();
+    let loaded = loaded?;
+    if loaded.auto_workspace {
+        picker.set_auto_workspace(Some(Default::default()));
+    }
+    let pristine = loaded.frame.clone();
+    let (decision, trace) = picker
+        .decide_traced(&loaded.frame)
+        .map_err(|source| match source {
+            // Garbage in: bad input (exit 2), not a failure of the algorithms.
+            dispick::core::Error::Implausible(m) => {
+                CliError::file(&loaded.label, format!("implausible frame: {m}"))
+            }
+            source => CliError::Decision {
                 context: loaded.label.clone(),
                 source,
-            })?;
-    let doc = plan_struct(
+            },
+        })?;
+    let mut doc = plan_struct(
         &decision,
         &trace,
         args.variant,
         &loaded.frame,
         loaded.load_ms,
     );
+    if args.repeat > 1 {
+        let mut runs: Vec<dispick::StageTimings> = Vec::with_capacity(args.repeat as usize - 1);
+        for _ in 1..args.repeat {
+            picker.reset();
+            let f = pristine.clone();
+            let (_, t) = picker
+                .decide_traced(&f)
+                .map_err(|source| CliError::Decision {
+                    context: loaded.label.clone(),
+                    source,
+                })?;
+            runs.push(t.timing);
+        }
+        let med = |g: fn(&dispick::StageTimings) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(g).collect();
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            if n % 2 == 1 {
+                v[n / 2]
+            } else {
+                0.5 * (v[n / 2 - 1] + v[n / 2])
+            }
+        };
+        doc.timing_ms = TimingJson {
+            workspace: med(|t| t.workspace_ms),
+            clutter: med(|t| t.clutter_ms),
+            grasp: med(|t| t.grasp_ms),
+            push: med(|t| t.push_ms),
+            total: med(|t| t.total_ms),
+            first_call: trace.timing.total_ms,
+            runs: args.repeat,
+        };
+    }
     let mut files = Vec::new();
     if let Some(p) = &args.overlay {
         let img = crate::overlay::render(&loaded.frame, &decision, &trace, args.overlay_candidates);

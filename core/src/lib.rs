@@ -31,11 +31,14 @@
 mod camera;
 mod clutter_map;
 mod depth;
+mod detect;
 mod error;
 mod frame;
 mod geometry;
+mod holes;
 mod io;
 mod npy;
+mod quality;
 mod traits;
 mod types;
 
@@ -45,9 +48,11 @@ pub use depth::{
     DepthFormat, DepthImage, DepthStats, DepthUnits, REALSENSE_METRES_PER_UNIT, check_depth_scale,
     median_in_place,
 };
+pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect_workspace};
 pub use error::{Error, Result};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};
+pub use holes::fill_colour_holes;
 pub use image::RgbImage;
 pub use io::{
     MAX_IMAGE_FILE_BYTES, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, MAX_TEXT_FILE_BYTES, check_image_size,
@@ -55,6 +60,7 @@ pub use io::{
 };
 pub use nalgebra::{Isometry3, Point3, Vector3};
 pub use npy::MAX_NPY_HEADER_BYTES;
+pub use quality::{FrameQuality, PlausibilityParams, Warning, assess_frame};
 pub use traits::{
     ClutterModel, DEFAULT_OBJECT_HEIGHT_M, GraspPlanner, ObjectCountEstimator, Policy, PushPlanner,
 };

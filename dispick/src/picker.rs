@@ -2,8 +2,9 @@
 
 use crate::policy::{Choice, PolicyParams, Reason, RuleInput, choose_with};
 use dispick_core::{
-    ClutterMap, ClutterModel, Decision, Error, GraspCandidate, GraspPlanner, ObjectCountEstimator,
-    Outcome, Pixel, PlanContext, Policy, PushPlanner, Result, RgbdFrame, SceneObservation,
+    ClutterMap, ClutterModel, Decision, DetectedWorkspace, Error, FrameQuality, GraspCandidate,
+    GraspPlanner, ObjectCountEstimator, Outcome, Pixel, PlanContext, PlausibilityParams, Policy,
+    PushPlanner, Result, RgbdFrame, SceneObservation, Warning, WorkspaceDetectParams,
 };
 use serde::Serialize;
 use std::sync::Arc;
@@ -12,6 +13,8 @@ use std::time::Instant;
 /// Wall-clock time of each stage of one decision, milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StageTimings {
+    /// Plausibility checks and workspace detection (with the support fit they trigger).
+    pub workspace_ms: f64,
     /// Clutter map (0 when not computed).
     pub clutter_ms: f64,
     /// Object area, k estimate and grasp planning.
@@ -47,6 +50,18 @@ pub struct DecisionTrace {
     pub repeats_demoted: usize,
     /// Stage timings.
     pub timing: StageTimings,
+    /// The workspace detected on the frame (`None` when detection is off or the frame came with
+    /// a workspace).
+    pub workspace: Option<DetectedWorkspace>,
+    /// Plausibility measurements of the frame, with the support quality (`None` when the checks
+    /// are off).
+    pub quality: Option<FrameQuality>,
+    /// Non-fatal findings: a suspicious frame, a failed workspace detection, an unreachable
+    /// candidate skipped, ...
+    pub warnings: Vec<Warning>,
+    /// The robot side of the decision: base-frame TCP pose, joints, reachability, motion time
+    /// (`None` without a [`crate::RobotCell`]).
+    pub robot: Option<crate::robot::RobotPlan>,
     /// The clutter map (for overlays).
     #[serde(skip)]
     pub clutter_map: Option<Arc<ClutterMap>>,
@@ -121,6 +136,10 @@ pub struct Picker {
     push: Box<dyn PushPlanner>,
     params: PolicyParams,
     compute_clutter: bool,
+    auto_workspace: Option<WorkspaceDetectParams>,
+    plausibility: Option<PlausibilityParams>,
+    robot: Option<crate::robot::RobotCell>,
+    fill_holes: bool,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -166,6 +185,10 @@ pub struct PickerBuilder {
     push: Option<Box<dyn PushPlanner>>,
     params: PolicyParams,
     compute_clutter: bool,
+    auto_workspace: Option<WorkspaceDetectParams>,
+    plausibility: Option<PlausibilityParams>,
+    robot: Option<crate::robot::RobotCell>,
+    fill_holes: bool,
     seed: u64,
 }
 
@@ -206,6 +229,35 @@ impl PickerBuilder {
         self
     }
 
+    /// Detect the workspace (bin or tray interior, or the visible table) on every frame that
+    /// comes without one ([`dispick_core::detect_workspace`]); default off.
+    pub fn auto_workspace(mut self, params: Option<WorkspaceDetectParams>) -> Self {
+        self.auto_workspace = params;
+        self
+    }
+
+    /// Plausibility checks run before planning ([`dispick_core::assess_frame`]); default on
+    /// with [`PlausibilityParams::default`], `None` turns them off.
+    pub fn plausibility(mut self, params: Option<PlausibilityParams>) -> Self {
+        self.plausibility = params;
+        self
+    }
+
+    /// Turns decisions into robot motion with this cell (see [`crate::robot`]); an unreachable
+    /// grasp then gives way to the next reachable candidate in ranking order.
+    pub fn robot(mut self, cell: crate::robot::RobotCell) -> Self {
+        self.robot = Some(cell);
+        self
+    }
+
+    /// Compute the clutter map on a colour image whose depth holes are filled from the nearest
+    /// pixel with depth ([`dispick_core::fill_colour_holes`]); default off. Only the clutter
+    /// side: grasps and pushes keep missing depth as unknown.
+    pub fn fill_colour_holes(mut self, on: bool) -> Self {
+        self.fill_holes = on;
+        self
+    }
+
     /// Base seed of every random choice.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -215,6 +267,9 @@ impl PickerBuilder {
     /// The picker; errors when a parameter is invalid.
     pub fn build(self) -> Result<Picker> {
         self.params.validate().map_err(Error::InvalidParameter)?;
+        if let Some(p) = &self.auto_workspace {
+            p.validate()?;
+        }
         let clutter = match self.clutter {
             Some(c) => c,
             None => Box::new(dispick_clutter::FeatureCongestion::new(Default::default())?),
@@ -238,6 +293,10 @@ impl PickerBuilder {
             push,
             params: self.params,
             compute_clutter: self.compute_clutter,
+            auto_workspace: self.auto_workspace,
+            plausibility: self.plausibility,
+            robot: self.robot,
+            fill_holes: self.fill_holes,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -284,6 +343,10 @@ impl Picker {
             push: None,
             params: PolicyParams::default(),
             compute_clutter: true,
+            auto_workspace: None,
+            plausibility: Some(PlausibilityParams::default()),
+            robot: None,
+            fill_holes: false,
             seed: 0,
         }
     }
@@ -382,17 +445,77 @@ impl Picker {
         (moved, leading)
     }
 
+    /// The robot cell, when decisions are turned into robot motion.
+    pub fn robot_cell(&self) -> Option<&crate::robot::RobotCell> {
+        self.robot.as_ref()
+    }
+
+    /// Sets or removes the robot cell (see [`PickerBuilder::robot`]).
+    pub fn set_robot(&mut self, cell: Option<crate::robot::RobotCell>) {
+        self.robot = cell;
+    }
+
+    /// Turns colour hole filling for the clutter map on or off (see
+    /// [`PickerBuilder::fill_colour_holes`]).
+    pub fn set_fill_colour_holes(&mut self, on: bool) {
+        self.fill_holes = on;
+    }
+
+    /// Turns workspace detection on or off (see [`PickerBuilder::auto_workspace`]).
+    pub fn set_auto_workspace(&mut self, params: Option<WorkspaceDetectParams>) {
+        self.auto_workspace = params;
+    }
+
     /// Decides on `frame` and returns the decision with its trace.
+    ///
+    /// Errors: [`Error::Implausible`] when the plausibility checks reject the frame, else the
+    /// components' errors.
     pub fn decide_traced(&mut self, frame: &RgbdFrame) -> Result<(Decision, DecisionTrace)> {
         let t0 = Instant::now();
         let seed = mix_seed(self.seed, self.step);
         self.step += 1;
         let mut timing = StageTimings::default();
 
+        let mut warnings = Vec::new();
+        let quality = match &self.plausibility {
+            Some(p) => {
+                let (q, w) = dispick_core::assess_frame(frame, p)?;
+                warnings.extend(w);
+                Some(q)
+            }
+            None => None,
+        };
+        let mut detected = None;
+        let restricted;
+        let frame = match (&self.auto_workspace, frame.workspace()) {
+            (Some(p), None) => match frame.clone().with_detected_workspace(p) {
+                Ok((f, d)) => {
+                    detected = Some(d);
+                    restricted = f;
+                    &restricted
+                }
+                Err(Error::EmptyScene(m)) => {
+                    warnings.push(Warning::new(
+                        "no_workspace",
+                        format!("workspace detection failed ({m}); planning on the whole frame"),
+                    ));
+                    frame
+                }
+                Err(e) => return Err(e),
+            },
+            _ => frame,
+        };
+        timing.workspace_ms = ms(t0);
+
         let needs_clutter = self.compute_clutter || self.params.disperse;
         let clutter_map = if needs_clutter {
             let t = Instant::now();
-            let m = self.clutter.clutter_map(frame.rgb())?;
+            let m = if self.fill_holes {
+                let (rgb, _) = dispick_core::fill_colour_holes(frame.rgb(), frame.depth())?;
+                self.clutter.clutter_map(&rgb)?
+            } else {
+                self.clutter.clutter_map(frame.rgb())?
+            };
             timing.clutter_ms = ms(t);
             Some(Arc::new(m))
         } else {
@@ -444,7 +567,7 @@ impl Picker {
             },
         );
         self.pending_grasp = None;
-        let (decision, chosen) = match choice {
+        let (mut decision, mut chosen) = match choice {
             Choice::Done => (Decision::Done, None),
             Choice::Grasp(i) => {
                 self.pending_grasp = Some(candidates[i].clone());
@@ -476,6 +599,19 @@ impl Picker {
                 }
             }
         };
+        let robot = match &self.robot {
+            Some(cell) => {
+                let (plan, swap) =
+                    robot_step(cell, frame, &decision, chosen, &candidates, &mut warnings)?;
+                if let Some(j) = swap {
+                    decision = Decision::Grasp(candidates[j].clone());
+                    self.pending_grasp = Some(candidates[j].clone());
+                    chosen = Some(j);
+                }
+                plan
+            }
+            None => None,
+        };
         timing.total_ms = ms(t0);
         let trace = DecisionTrace {
             reason,
@@ -489,6 +625,10 @@ impl Picker {
             consecutive_failures: self.consecutive_failures,
             repeats_demoted,
             timing,
+            workspace: detected,
+            quality,
+            warnings,
+            robot,
             clutter_map,
         };
         Ok((decision, trace))
@@ -526,6 +666,70 @@ impl Picker {
             }
         }
         Ok(best.1)
+    }
+}
+
+/// The robot side of `decision`: the plan, and the candidate to grasp instead when the chosen
+/// one is unreachable.
+fn robot_step(
+    cell: &crate::robot::RobotCell,
+    frame: &RgbdFrame,
+    decision: &Decision,
+    chosen: Option<usize>,
+    candidates: &[GraspCandidate],
+    warnings: &mut Vec<Warning>,
+) -> Result<(Option<crate::robot::RobotPlan>, Option<usize>)> {
+    match decision {
+        Decision::Done => Ok((None, None)),
+        Decision::Push(p) => {
+            let plan = cell.plan_push(p, chosen)?;
+            if let Some(r) = &plan.reason {
+                warnings.push(Warning::new("unreachable", format!("push: {r}")));
+            }
+            Ok((Some(plan), None))
+        }
+        Decision::Grasp(c) => {
+            let k = frame.intrinsics();
+            let first = match cell.plan_grasp(c, k, chosen) {
+                Ok(p) if p.reachable => return Ok((Some(p), None)),
+                Ok(p) => p,
+                Err(e) => crate::robot::RobotPlan::unreachable(cell, chosen, e.to_string()),
+            };
+            let mut skipped = vec![(
+                chosen.unwrap_or(0),
+                first.reason.clone().unwrap_or_default(),
+            )];
+            for (j, cand) in candidates.iter().enumerate() {
+                if Some(j) == chosen {
+                    continue;
+                }
+                match cell.plan_grasp(cand, k, Some(j)) {
+                    Ok(mut p) if p.reachable => {
+                        warnings.push(Warning::new(
+                            "unreachable_skipped",
+                            format!(
+                                "{} candidate(s) out of the robot's reach; grasping candidate {j}",
+                                skipped.len()
+                            ),
+                        ));
+                        p.skipped = skipped;
+                        return Ok((Some(p), Some(j)));
+                    }
+                    Ok(p) => skipped.push((j, p.reason.unwrap_or_default())),
+                    Err(e) => skipped.push((j, e.to_string())),
+                }
+            }
+            warnings.push(Warning::new(
+                "unreachable",
+                format!(
+                    "no candidate is within the robot's reach ({})",
+                    first.reason.as_deref().unwrap_or("unknown")
+                ),
+            ));
+            let mut p = first;
+            p.skipped = skipped;
+            Ok((Some(p), None))
+        }
     }
 }
 
