@@ -125,7 +125,8 @@ pub enum Reason {
     NoCandidateNoPush,
     /// Every top candidate repeats a grasp that just failed on the unchanged scene: push.
     RepeatsOnly,
-    /// The last pushes moved nothing: grasp the best candidate rather than push again.
+    /// The last pushes moved nothing: grasp the best candidate rather than push again (or stop
+    /// when there is none).
     IdlePushes,
     /// The rule chose a push but none could be planned: the best candidate instead (or stop when
     /// there is none).
@@ -198,8 +199,11 @@ pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
     }
     let idle = p.max_idle_pushes > 0 && x.idle_pushes >= p.max_idle_pushes;
     if x.n_candidates == 0 {
-        return if p.disperse {
+        return if p.disperse && !idle {
             (Choice::Push(None), Reason::NoCandidate)
+        } else if p.disperse {
+            // Pushes that move nothing and nothing to grasp: stop instead of pushing forever.
+            (Choice::Done, Reason::IdlePushes)
         } else {
             (Choice::Done, Reason::NoCandidateNoPush)
         };
@@ -326,6 +330,26 @@ mod tests {
                 }
             ),
             (Choice::Push(Some(0)), Reason::RepeatsOnly)
+        );
+        let nothing = RuleInput {
+            n_candidates: 0,
+            local: &[],
+            gdi: &[],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &nothing),
+            (Choice::Push(None), Reason::NoCandidate)
+        );
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    idle_pushes: 2,
+                    ..nothing
+                }
+            ),
+            (Choice::Done, Reason::IdlePushes)
         );
         // The paper's rule ignores all of it.
         assert_eq!(

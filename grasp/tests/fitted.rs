@@ -133,8 +133,13 @@ fn missing_depth_is_never_a_grasp_centre_nor_free() {
     }
     let f = frame(&[(150, 80, 170, 160, 0.05)], &[(138, 100, 148, 140)]);
     let c = plan(&fitted(), &f);
+    // Either the footprint over the hole is not free, or the fitted opening encloses the
+    // unknown pixels as if they were part of the object (a finger never goes down into them).
     let across = c.iter().find(|c| c.angle_rad.cos().abs() > 0.9);
-    assert!(across.is_none_or(|c| c.gdi < 100.0), "{across:?}");
+    assert!(
+        across.is_none_or(|c| c.gdi < 100.0 || c.opening_m > 0.07),
+        "{across:?}"
+    );
 }
 
 #[test]

@@ -150,7 +150,9 @@ mod tests {
             .iter()
             .map(|id| sim.scene().object_pose(*id).unwrap())
             .collect();
+        // The same steps again (observing lets the scene come to rest first).
         sim.new_heap(5, 0).unwrap();
+        sim.observe().unwrap();
         let b: Vec<_> = sim
             .scene()
             .object_ids()

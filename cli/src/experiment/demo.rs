@@ -19,8 +19,8 @@ pub struct DemoArgs {
     /// Folder for the per-step pictures.
     #[arg(long, default_value = "dispick-demo")]
     pub out: PathBuf,
-    /// Policy variant.
-    #[arg(long, default_value = "disperse-grasp")]
+    /// Policy variant (default: the improved Disperse+Grasp; `disperse-grasp` is the paper's).
+    #[arg(long, default_value = "disperse-grasp-plus")]
     pub variant: String,
     /// Hide the progress bar.
     #[arg(long)]
@@ -30,7 +30,12 @@ pub struct DemoArgs {
 /// Runs the demo; returns the JSON summary.
 pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     let variant = Variant::from_name(&a.variant).ok_or_else(|| {
-        format!("--variant {:?}: expected baseline, grasp-optim, grasp-optim-adaptive or disperse-grasp", a.variant)
+        let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
+        format!(
+            "--variant {:?}: expected one of {}",
+            a.variant,
+            names.join(", ")
+        )
     })?;
     if a.objects == 0 || a.objects > 30 {
         return Err(format!("--objects {}: expected 1..=30", a.objects));
