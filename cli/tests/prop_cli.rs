@@ -355,8 +355,10 @@ fn validate(cmd: &Command) -> Result<(), TestCaseError> {
             }
         }
         Command::Plan(a) => {
-            if let Some(ws) = &a.workspace {
-                let _ = parse_workspace(ws, 640, 480);
+            // `auto` and `none` are keywords; anything else must parse as a rectangle or be an
+            // error, never a panic.
+            if !["auto", "none"].contains(&a.workspace.trim()) {
+                let _ = parse_workspace(&a.workspace, 640, 480);
             }
             let _ = check_plan_outputs(a);
         }
