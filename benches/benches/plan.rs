@@ -7,30 +7,12 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use dispick::core::RgbdFrame;
 use dispick::{Picker, StageTimings, Variant};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 fn frames() -> Vec<(String, RgbdFrame)> {
-    let root = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/rgbd"
-    ));
-    if !root.is_dir() {
-        eprintln!("skipping: ../shared absent");
-        return Vec::new();
-    }
-    let mut dirs: Vec<_> = std::fs::read_dir(root)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("camera.json").exists())
-        .collect();
-    dirs.sort();
-    dirs.into_iter()
-        .filter_map(|d| {
-            let f = RgbdFrame::load_dir(&d).ok()?;
-            let name = d.file_name()?.to_string_lossy().into_owned();
-            ((f.width(), f.height()) == (640, 480)).then_some((name, f))
-        })
+    dispick_benches::shared_frames()
+        .into_iter()
+        .filter(|(_, f)| (f.width(), f.height()) == (640, 480))
         .collect()
 }
 

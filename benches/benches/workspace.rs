@@ -12,31 +12,12 @@ use dispick::robot::{CameraMount, DEFAULT_JOINTS, RobotCell, ur_model};
 use dispick::{Picker, Variant};
 use nalgebra::{Isometry3, Translation3};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 fn frames() -> Vec<(String, RgbdFrame)> {
-    let root = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/rgbd"
-    ));
-    if !root.is_dir() {
-        eprintln!("skipping: ../shared absent");
-        return Vec::new();
-    }
-    let mut dirs: Vec<_> = std::fs::read_dir(root)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("camera.json").exists())
-        .collect();
-    dirs.sort();
-    dirs.into_iter()
-        .filter_map(|d| {
-            let f = RgbdFrame::load_dir(&d).ok()?;
-            let name = d.file_name()?.to_string_lossy().into_owned();
-            let keep = (f.width(), f.height()) == (640, 480) || name.contains("phoxi");
-            keep.then_some((name, f))
-        })
+    dispick_benches::shared_frames()
+        .into_iter()
+        .filter(|(name, f)| (f.width(), f.height()) == (640, 480) || name.contains("phoxi"))
         .collect()
 }
 

@@ -86,8 +86,6 @@ pub(crate) fn score_rect(
 ) -> Option<RectScore> {
     let (len, wid) = (g.len, g.wid);
     let n = len * wid;
-    let (w, h) = (depth.width() as i64, depth.height() as i64);
-    let data = depth.data();
     let thr = z_c + hct;
     let (sn, cs) = angle.sin_cos();
     let a0 = -((len - 1) as f64) / 2.0;
@@ -96,36 +94,17 @@ pub(crate) fn score_rect(
     // Free map in rectangle coordinates: row i along the closing axis, column j across.
     s.free.clear();
     s.free.resize(n, 0);
-    for i in 0..len {
-        let a = a0 + i as f64;
-        let (ru, rv) = (cu + a * cs, cv + a * sn);
-        let row = &mut s.free[i * wid..(i + 1) * wid];
-        for (j, cell) in row.iter_mut().enumerate() {
-            let b = b0 + j as f64;
-            // Round half up through a positive offset: a truncating cast instead of a libm call
-            // (`f64::round` is not an instruction on baseline x86-64).
-            let u = (ru - b * sn + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
-            let v = (rv + b * cs + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
-            if u >= 0 && v >= 0 && u < w && v < h {
-                // NaN compares false: missing depth is not free.
-                *cell = (data[(v * w + u) as usize] > thr) as u8;
-            }
-        }
-    }
-
-    majority_filter(
+    for_each_cell(depth, cu, cv, (sn, cs), (a0, b0), (len, wid), |i, j, d| {
+        // NaN compares false: missing depth is not free.
+        s.free[i * wid + j] = (d > thr) as u8;
+    });
+    let grid = filtered(
         &s.free,
-        len,
-        wid,
-        median_radius,
-        &mut s.integral,
         &mut s.clean,
+        &mut s.integral,
+        (len, wid),
+        median_radius,
     );
-    let grid: &[u8] = if median_radius == 0 {
-        &s.free
-    } else {
-        &s.clean
-    };
 
     let (mut fz_cells, mut fz_free, mut st_cells, mut st_free) = (0u32, 0u32, 0u32, 0u32);
     for i in 0..len {
@@ -178,6 +157,50 @@ pub(crate) fn score_rect(
         opening_px,
         opening_m: None,
     })
+}
+
+/// Calls `f(i, j, depth)` for every cell of a `len x wid` grid whose pixel lies in the image:
+/// cell (i, j) sits at `origin + (i, j)` in rectangle coordinates (along the closing axis
+/// `(cos, sin)` = `(sn_cs.1, sn_cs.0)`, across it), centred on (cu, cv).
+#[inline(always)]
+fn for_each_cell(
+    depth: &DepthImage,
+    cu: f64,
+    cv: f64,
+    sn_cs: (f64, f64),
+    origin: (f64, f64),
+    size: (usize, usize),
+    mut f: impl FnMut(usize, usize, f32),
+) {
+    let (sn, cs) = sn_cs;
+    let (w, h) = (depth.width() as i64, depth.height() as i64);
+    let data = depth.data();
+    for i in 0..size.0 {
+        let a = origin.0 + i as f64;
+        let (ru, rv) = (cu + a * cs, cv + a * sn);
+        for j in 0..size.1 {
+            let b = origin.1 + j as f64;
+            // Round half up through a positive offset: a truncating cast instead of a libm call
+            // (`f64::round` is not an instruction on baseline x86-64).
+            let u = (ru - b * sn + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+            let v = (rv + b * cs + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
+            if u >= 0 && v >= 0 && u < w && v < h {
+                f(i, j, data[(v * w + u) as usize]);
+            }
+        }
+    }
+}
+
+/// The free map after the majority filter of radius `r` (the map itself when `r == 0`).
+fn filtered<'a>(
+    free: &'a [u8],
+    clean: &'a mut Vec<u8>,
+    integral: &mut Vec<u32>,
+    (len, wid): (usize, usize),
+    r: u32,
+) -> &'a [u8] {
+    majority_filter(free, len, wid, r, integral, clean);
+    if r == 0 { free } else { clean }
 }
 
 /// Median (majority) filter of a `len x wid` binary map over a clipped (2r+1)² window into
@@ -270,8 +293,6 @@ pub(crate) fn score_fitted(
     let len = 2 * g.half_len + 1;
     let wid = 2 * g.half_wid + 1;
     let n = len * wid;
-    let (w, h) = (depth.width() as i64, depth.height() as i64);
-    let data = depth.data();
     let (sn, cs) = angle.sin_cos();
     // Centre the plates on the object along their own direction too (toward the middle of
     // its extent, near the centre of mass: less torque and no squeeze-out on round objects).
@@ -283,33 +304,18 @@ pub(crate) fn score_fitted(
     s.free.resize(n, 0);
     s.palm.clear();
     s.palm.resize(n, 0);
-    for i in 0..len {
-        let a = i as f64 - g.half_len as f64;
-        let (ru, rv) = (cu + a * cs, cv + a * sn);
-        for j in 0..wid {
-            let b = j as f64 - g.half_wid as f64;
-            let u = (ru - b * sn + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
-            let v = (rv + b * cs + ROUND_OFFSET) as i64 - ROUND_OFFSET_I;
-            if u >= 0 && v >= 0 && u < w && v < h {
-                let d = data[(v * w + u) as usize];
-                s.free[i * wid + j] = (d > z_tip) as u8;
-                s.palm[i * wid + j] = (d < z_palm) as u8;
-            }
-        }
-    }
-    majority_filter(
+    let origin = (-(g.half_len as f64), -(g.half_wid as f64));
+    for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
+        s.free[i * wid + j] = (d > z_tip) as u8;
+        s.palm[i * wid + j] = (d < z_palm) as u8;
+    });
+    let grid = filtered(
         &s.free,
-        len,
-        wid,
-        median_radius,
-        &mut s.integral,
         &mut s.clean,
+        &mut s.integral,
+        (len, wid),
+        median_radius,
     );
-    let grid: &[u8] = if median_radius == 0 {
-        &s.free
-    } else {
-        &s.clean
-    };
 
     // The object's run along the axis: rows where anything across the plate width is above
     // fingertip level, grown from the centre row.
