@@ -12,6 +12,8 @@ use std::time::Duration;
 fn bench(c: &mut Criterion) {
     let default = GdiPlanner::default();
     let baseline = GdiPlanner::baseline();
+    // The optimised variants' planner: the fitted, gripper-consistent screen.
+    let fitted = GdiPlanner::new(dispick::grasp_optim_params()).unwrap();
     let mut scratch = PlanScratch::default();
     for (name, f) in dispick_benches::shared_frames() {
         // The support plane fit is cached per frame; the benches measure the planner itself.
@@ -29,6 +31,9 @@ fn bench(c: &mut Criterion) {
             });
         }
         let ctx = PlanContext { k: 10, seed: 0 };
+        c.bench_function(&format!("grasp/plan/fitted_k10/{name}"), |b| {
+            b.iter(|| fitted.plan_into(black_box(&f), &ctx, &mut scratch).unwrap())
+        });
         c.bench_function(&format!("grasp/plan/baseline/{name}"), |b| {
             b.iter(|| {
                 baseline
