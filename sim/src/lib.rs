@@ -51,7 +51,8 @@ pub use robot_time::{
     CartesianTimeModel, MotionSegment, RobotTimeModel, SegmentKind, UrTimeModel, trapezoid_time,
 };
 pub use scene::{
-    BinParams, FALLEN_BELOW_M, OBSERVE_REST_ANG_RAD_S, OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S,
-    ObjectId, PhysicsParams, Scene, SceneObject, SceneParams, StaticBox, StaticKind,
+    BinParams, DEFAULT_ROLLING_RESISTANCE_M, FALLEN_BELOW_M, OBSERVE_REST_ANG_RAD_S,
+    OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S, ObjectId, PhysicsParams, Scene, SceneObject,
+    SceneParams, StaticBox, StaticKind,
 };
 pub use texture::Texture;

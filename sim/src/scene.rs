@@ -43,10 +43,23 @@ pub struct PhysicsParams {
     pub object_linear_damping: f64,
     /// Angular damping of objects (1/s); helps cylinders and balls stop rolling.
     pub object_angular_damping: f64,
+    /// Rolling resistance against the table, as a lever arm (m): an object rolling on the
+    /// table feels a torque of this times its normal load, against its rolling (rapier has no
+    /// rolling resistance; docs/SIMULATION.md gives the source). 0 turns it off.
+    #[serde(default = "default_rolling_resistance")]
+    pub rolling_resistance_m: f64,
     /// Gravity (m/s², along -z).
     pub gravity: f64,
     /// Any body faster than this (m/s) aborts the simulation with [`SimError::Explosion`].
     pub max_speed_m_s: f64,
+}
+
+/// Default rolling-resistance lever arm (m): hard plastic, wood, card and tinplate on a wooden
+/// or laminate tabletop (docs/SIMULATION.md).
+pub const DEFAULT_ROLLING_RESISTANCE_M: f64 = 0.0005;
+
+fn default_rolling_resistance() -> f64 {
+    DEFAULT_ROLLING_RESISTANCE_M
 }
 
 impl Default for PhysicsParams {
@@ -62,6 +75,7 @@ impl Default for PhysicsParams {
             allowed_linear_error_m: 0.001,
             object_linear_damping: 0.1,
             object_angular_damping: 1.0,
+            rolling_resistance_m: DEFAULT_ROLLING_RESISTANCE_M,
             gravity: 9.81,
             max_speed_m_s: 10.0,
         }
@@ -93,6 +107,13 @@ impl PhysicsParams {
             "physics.static_contact_damping_ratio",
             self.static_contact_damping_ratio,
         )?;
+        check_non_negative("physics.rolling_resistance_m", self.rolling_resistance_m)?;
+        if self.rolling_resistance_m > 0.01 {
+            return Err(SimError::InvalidParameter(format!(
+                "physics.rolling_resistance_m = {} m is not a rolling resistance (at most 0.01 m)",
+                self.rolling_resistance_m
+            )));
+        }
         check_non_negative(
             "physics.allowed_linear_error_m",
             self.allowed_linear_error_m,
@@ -623,6 +644,7 @@ impl Scene {
     pub fn step(&mut self) -> Result<()> {
         self.world.step();
         self.time_s += self.params.physics.dt;
+        self.apply_rolling_resistance();
         for o in &self.objects {
             if let Some(b) = self.world.bodies.get_mut(o.body)
                 && b.is_enabled()
@@ -632,6 +654,63 @@ impl Scene {
             }
         }
         self.check_health()
+    }
+
+    /// Rolling resistance against the table (rapier has none): every object touching a fixed
+    /// body gets an angular impulse `b N dt` against the horizontal part of its spin, where `N`
+    /// is the normal force of those contacts during the step and `b` the lever arm
+    /// [`PhysicsParams::rolling_resistance_m`]; the impulse never reverses the spin, it stops
+    /// it. Spin about the vertical (which rolling resistance does not oppose) is untouched.
+    fn apply_rolling_resistance(&mut self) {
+        let b = self.params.physics.rolling_resistance_m;
+        if b <= 0.0 {
+            return;
+        }
+        for o in &self.objects {
+            let mut normal_impulse = 0.0f64;
+            for c in &o.colliders {
+                for pair in self.world.narrow_phase.contact_pairs_with(*c) {
+                    let other = if pair.collider1 == *c {
+                        pair.collider2
+                    } else {
+                        pair.collider1
+                    };
+                    let fixed = self.world.colliders.get(other).is_some_and(|oc| {
+                        oc.parent()
+                            .and_then(|h| self.world.bodies.get(h))
+                            .is_none_or(|ob| ob.is_fixed())
+                    });
+                    if fixed {
+                        for m in pair.manifolds() {
+                            normal_impulse +=
+                                m.points.iter().map(|p| p.data.impulse as f64).sum::<f64>();
+                        }
+                    }
+                }
+            }
+            if normal_impulse <= 0.0 {
+                continue;
+            }
+            let Some(body) = self.world.bodies.get_mut(o.body) else {
+                continue;
+            };
+            if !body.is_enabled() || body.is_sleeping() {
+                continue;
+            }
+            let w = vec_from_glam(body.angvel());
+            let wh = Vector3::new(w.x, w.y, 0.0);
+            let n = wh.norm();
+            if n < 1e-9 {
+                continue;
+            }
+            let dir = wh / n;
+            body.apply_torque_impulse(vec_to_glam(&(-dir * (b * normal_impulse))), false);
+            let after = vec_from_glam(body.angvel());
+            // Never reverse the rolling: at most stop it.
+            if after.dot(&dir) < 0.0 {
+                body.set_angvel(vec_to_glam(&(after - dir * after.dot(&dir))), false);
+            }
+        }
     }
 
     /// Advance `n` steps.
