@@ -36,6 +36,10 @@ pub(crate) struct RectScore {
     /// Opening in metres when the screen computes it (the fitted screen); else derived from
     /// `opening_px` at the support depth.
     pub opening_m: Option<f64>,
+    /// Steepness of the object's sides where the plates meet them (fitted screen): the rise of
+    /// the surface over the first `WALL_PROBE_M` inside each end of the object's run, divided
+    /// by that distance, the smaller of the two ends (∞ for vertical walls, 1 for 45° faces).
+    pub wall_slope: f64,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -48,6 +52,8 @@ pub(crate) struct RectScratch {
     clean: Vec<u8>,
     palm: Vec<u8>,
     integral: Vec<u32>,
+    /// Highest surface (smallest depth) across the plate columns, per row (fitted screen).
+    row_top: Vec<f32>,
 }
 
 /// Median of the valid depths in the `(2r+1)²` window around (u, v) (r ≤ 8), without allocating.
@@ -156,6 +162,7 @@ pub(crate) fn score_rect(
         shift_perp_px: 0.0,
         opening_px,
         opening_m: None,
+        wall_slope: f64::INFINITY,
     })
 }
 
@@ -304,10 +311,17 @@ pub(crate) fn score_fitted(
     s.free.resize(n, 0);
     s.palm.clear();
     s.palm.resize(n, 0);
+    s.row_top.clear();
+    s.row_top.resize(len, f32::INFINITY);
     let origin = (-(g.half_len as f64), -(g.half_wid as f64));
+    let plate_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
+    let plate_hi = (g.half_wid as f64 + g.plate_half_px).round() as usize;
     for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
         s.free[i * wid + j] = (d > z_tip) as u8;
         s.palm[i * wid + j] = (d < z_palm) as u8;
+        if (plate_lo..=plate_hi).contains(&j) && d < s.row_top[i] {
+            s.row_top[i] = d;
+        }
     });
     let grid = filtered(
         &s.free,
@@ -342,6 +356,7 @@ pub(crate) fn score_fitted(
         return None;
     }
     let mid = 0.5 * (lo + hi) as f64; // row index of the new centre
+    let wall_slope = wall_slope(&s.row_top, lo, hi, z_tip, g.m_per_px);
 
     // Finger footprints: [mid ± half_open, mid ± (half_open + footprint)], every column.
     let row_of = |x: f64| x.round() as i64;
@@ -399,7 +414,33 @@ pub(crate) fn score_fitted(
         shift_perp_px: perp,
         opening_px: 2.0 * half_open,
         opening_m: Some(2.0 * half_open * g.m_per_px),
+        wall_slope,
     })
+}
+
+/// How far inside each end of the object's run the side's steepness is read (m).
+pub(crate) const WALL_PROBE_M: f64 = 0.005;
+
+/// The smaller of the two ends' steepness: the height of the surface above fingertip level
+/// `WALL_PROBE_M` inside the run's end (rows `lo`, `hi` are its first and last rows), divided
+/// by that distance. Vertical walls give large values, a 45° face 1; ∞ when the run is too
+/// short to probe (a thin object, whose sides the fingers meet below its top). Missing depth
+/// inside the probe counts as a vertical wall (an occlusion edge).
+fn wall_slope(row_top: &[f32], lo: usize, hi: usize, z_tip: f32, m_per_px: f64) -> f64 {
+    let k = ((WALL_PROBE_M / m_per_px).round() as usize).max(1);
+    if hi < lo + 2 * k {
+        return f64::INFINITY;
+    }
+    let rise = |i: usize| {
+        let d = row_top[i];
+        if d.is_finite() {
+            (z_tip - d) as f64
+        } else {
+            f64::INFINITY
+        }
+    };
+    let probe = k as f64 * m_per_px;
+    rise(lo + k).min(rise(hi - k)) / probe
 }
 
 /// A rise of more than this between neighbouring pixels (m) separates two objects.

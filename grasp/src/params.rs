@@ -127,6 +127,16 @@ pub struct FittedScreen {
     /// The executor opens this much wider than commanded (dispick-sim's `opening_margin_m`):
     /// an object is only grasped when the widened opening still fits the maximum opening.
     pub opening_margin_m: f64,
+    /// Grasps whose plates meet the object's sides on faces flatter than this slope (rise
+    /// over run of the surface just inside the object's ends; 2.0 ≈ faces within 27° of
+    /// vertical, the friction cone of μ = 0.5) rank after every other grasp: the squeeze
+    /// pushes such a wedge out of the fingers instead of holding it (0 = off).
+    #[serde(default = "default_min_wall_slope")]
+    pub min_wall_slope: f64,
+}
+
+fn default_min_wall_slope() -> f64 {
+    2.0
 }
 
 impl Default for FittedScreen {
@@ -144,6 +154,7 @@ impl Default for FittedScreen {
             max_palm_hit: 0.02,
             centre_search_m: 0.12,
             opening_margin_m: 0.01,
+            min_wall_slope: default_min_wall_slope(),
         }
     }
 }
@@ -164,6 +175,12 @@ impl FittedScreen {
                     "{n} = {v} must be finite and in [0, 0.5] m"
                 )));
             }
+        }
+        if !(self.min_wall_slope.is_finite() && (0.0..=100.0).contains(&self.min_wall_slope)) {
+            return Err(GraspError::InvalidParameter(format!(
+                "screen.min_wall_slope = {} must be finite and in [0, 100]",
+                self.min_wall_slope
+            )));
         }
         if !(self.max_palm_hit.is_finite() && (0.0..=1.0).contains(&self.max_palm_hit)) {
             return Err(GraspError::InvalidParameter(format!(

@@ -51,7 +51,8 @@ pub struct PlanScratch {
     clustering: Clustering,
     moments: Vec<[f64; 6]>,
     rect: RectScratch,
-    ranked: Vec<(GraspCandidate, usize)>,
+    /// Candidates with their (cluster, angle) index and whether their plates meet steep sides.
+    ranked: Vec<(GraspCandidate, usize, bool)>,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -360,6 +361,10 @@ impl GdiPlanner {
         let mut rectangles = 0usize;
         let mut rejected = 0usize;
         s.ranked.clear();
+        let min_wall_slope = match &p.screen {
+            Screen::Paper => 0.0,
+            Screen::Fitted(f) => f.min_wall_slope,
+        };
         let kin = frame.intrinsics();
         for c in 0..n_clusters {
             let [cnt, su, sv, suu, svv, suv] = s.moments[c];
@@ -480,19 +485,20 @@ impl GdiPlanner {
                         cluster: c,
                     },
                     c * angles.len() + ai,
+                    r.wall_slope >= min_wall_slope,
                 ));
             }
         }
-        // Best first: score, then GDI+, then the shallower centre (the higher object), then the
+        // Best first: grasps that meet steep sides (fitted screen), score, then GDI+, then the shallower centre (the higher object), then the
         // lower (cluster, angle) index.
-        s.ranked.sort_by(|(a, ia), (b, ib)| {
-            b.score
-                .total_cmp(&a.score)
+        s.ranked.sort_by(|(a, ia, sa), (b, ib, sb)| {
+            sb.cmp(sa)
+                .then(b.score.total_cmp(&a.score))
                 .then(b.gdi_plus.total_cmp(&a.gdi_plus))
                 .then(a.depth_m.total_cmp(&b.depth_m))
                 .then(ia.cmp(ib))
         });
-        let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|(c, _)| c).collect();
+        let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|(c, _, _)| c).collect();
         let diag = want_diag.then(|| GdiDiagnostics {
             object_mask: mask,
             area_fraction,

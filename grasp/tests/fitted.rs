@@ -165,3 +165,76 @@ fn bad_fitted_parameters_are_rejected() {
         assert!(GdiPlanner::new(p).is_err(), "{s:?}");
     }
 }
+
+/// A gable ridge (45° faces, 5 cm tall, along v) left of centre and a flat 4 cm wide, 3 cm tall
+/// bar right of it.
+fn ridge_and_bar() -> RgbdFrame {
+    let mut z = vec![TABLE; (W * H) as usize];
+    let m_per_px = TABLE as f64 / 300.0;
+    for v in 70..170u32 {
+        for u in 0..W {
+            let du = (u as f64 - 100.0).abs() * m_per_px;
+            let h = (0.05 - du).max(0.0) as f32;
+            let bar = if (200..220).contains(&u) { 0.03 } else { 0.0 };
+            z[(v * W + u) as usize] = TABLE - h.max(bar);
+        }
+    }
+    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
+    RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap()
+}
+
+#[test]
+fn plates_on_a_wedge_rank_after_plates_on_steep_sides() {
+    let f = ridge_and_bar();
+    let planner = |min_wall_slope: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                min_wall_slope,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(2),
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    let on_ridge = |c: &GraspCandidate| c.center.u < 150.0;
+    // Without the test the taller ridge wins (same scores, the shallower centre first) ...
+    let off = planner(0.0)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(on_ridge(&off[0]), "{:?}", off[0].center);
+    // ... with it the squeeze would push the wedge out: the bar comes first, the ridge's grasps
+    // stay available after it.
+    let on = planner(2.0)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(!on_ridge(&on[0]), "{:?}", on[0].center);
+    assert!(
+        on.iter().any(on_ridge),
+        "the ridge's grasps are ranked last, not dropped"
+    );
+    let first_ridge = on.iter().position(on_ridge).unwrap();
+    assert!(on[first_ridge..].iter().all(on_ridge));
+}
+
+#[test]
+fn the_wall_slope_parameter_is_validated() {
+    for bad in [-1.0, f64::NAN, 1e3] {
+        let r = GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                min_wall_slope: bad,
+                ..FittedScreen::default()
+            }),
+            ..GdiParams::default()
+        });
+        assert!(r.is_err(), "{bad} accepted");
+    }
+}
