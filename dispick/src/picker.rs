@@ -150,6 +150,7 @@ pub struct Picker {
     failed: Vec<FailedGrasp>,
     /// Consecutive pushes that moved nothing.
     idle_pushes: usize,
+    consecutive_pushes: usize,
 }
 
 /// A grasp that failed, remembered while the scene around it does not change.
@@ -304,6 +305,7 @@ impl PickerBuilder {
             pending_grasp: None,
             failed: Vec::new(),
             idle_pushes: 0,
+            consecutive_pushes: 0,
         })
     }
 }
@@ -408,6 +410,7 @@ impl Picker {
         self.pending_grasp = None;
         self.failed.clear();
         self.idle_pushes = 0;
+        self.consecutive_pushes = 0;
     }
 
     /// Forgets failed grasps whose surroundings changed or that are old; ranks candidates that
@@ -564,6 +567,7 @@ impl Picker {
                 leading_repeats,
                 consecutive_failures: self.consecutive_failures,
                 idle_pushes: self.idle_pushes,
+                consecutive_pushes: self.consecutive_pushes,
             },
         );
         self.pending_grasp = None;
@@ -746,6 +750,7 @@ impl Policy for Picker {
         match outcome {
             Outcome::GraspFailed => {
                 self.consecutive_failures += 1;
+                self.consecutive_pushes = 0;
                 if let Some(c) = self.pending_grasp.take() {
                     self.failed.push(FailedGrasp {
                         center: c.center,
@@ -758,12 +763,17 @@ impl Policy for Picker {
             Outcome::Grasped { .. } => {
                 self.consecutive_failures = 0;
                 self.idle_pushes = 0;
+                self.consecutive_pushes = 0;
             }
             Outcome::Pushed { moved } => {
                 self.consecutive_failures = 0;
                 self.idle_pushes = if *moved { 0 } else { self.idle_pushes + 1 };
+                self.consecutive_pushes += 1;
             }
-            Outcome::PushFailed => self.idle_pushes += 1,
+            Outcome::PushFailed => {
+                self.idle_pushes += 1;
+                self.consecutive_pushes += 1;
+            }
         }
         self.pending_grasp = None;
     }

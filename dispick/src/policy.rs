@@ -38,6 +38,15 @@ pub struct PolicyParams {
     /// free share of the finger footprints) is at least this, whatever its colour clutter
     /// (`None` = colour clutter only, the paper's rule).
     pub clear_gdi: Option<f64>,
+    /// With `clear_gdi`: in a sparse scene (global clutter below `t_global`) grasp the first of
+    /// the top N whose footprints are free (GDI ≥ `clear_gdi`), and push when none is, instead
+    /// of grasping the best whatever it touches (false = the paper's rule).
+    #[serde(default)]
+    pub sparse_needs_clear: bool,
+    /// After this many consecutive pushes, grasp the best candidate instead of pushing again
+    /// (0 = no cap, the paper's rule).
+    #[serde(default)]
+    pub max_consecutive_pushes: usize,
 }
 
 impl Default for PolicyParams {
@@ -52,6 +61,8 @@ impl Default for PolicyParams {
             repeat_radius_m: 0.025,
             max_idle_pushes: 0,
             clear_gdi: None,
+            sparse_needs_clear: false,
+            max_consecutive_pushes: 0,
         }
     }
 }
@@ -60,7 +71,10 @@ impl PolicyParams {
     /// The improved rule of [`crate::Variant::DisperseGraspPlus`]: the paper's thresholds, plus
     /// a candidate whose finger footprints are free (GDI ≥ 99 with the fitted screen) counts as
     /// clear whatever its colour clutter, no repeat of a grasp that just failed on an unchanged
-    /// scene, and at most two consecutive pushes that move nothing. Why: over the logged
+    /// scene, at most two consecutive pushes that move nothing and three pushes in a row, and
+    /// in a sparse scene a grasp only when its footprints are free (a push otherwise). Why:
+    /// grasps chosen in sparse scenes with a blocked footprint succeeded 5 of 22 times under
+    /// the paper's rule (docs/EXPERIMENTS.md); and over the logged
     /// attempts the colour-only local clutter does not predict a failure (ROC AUC 0.41–0.43,
     /// docs/EXPERIMENTS.md), while a blocked footprint is a collision by construction.
     pub fn improved() -> Self {
@@ -68,6 +82,8 @@ impl PolicyParams {
             avoid_repeats: true,
             max_idle_pushes: 2,
             clear_gdi: Some(99.0),
+            sparse_needs_clear: true,
+            max_consecutive_pushes: 3,
             ..Default::default()
         }
     }
@@ -131,6 +147,10 @@ pub enum Reason {
     /// The rule chose a push but none could be planned: the best candidate instead (or stop when
     /// there is none).
     PushUnplannable,
+    /// Sparse scene, but every top candidate's finger footprints touch something: push.
+    SparseBlocked,
+    /// The last pushes reached `max_consecutive_pushes`: grasp the best candidate.
+    PushCap,
 }
 
 /// What the rule decided.
@@ -164,6 +184,8 @@ pub struct RuleInput<'a> {
     pub consecutive_failures: usize,
     /// Consecutive pushes that moved nothing.
     pub idle_pushes: usize,
+    /// Consecutive pushes (whatever they moved).
+    pub consecutive_pushes: usize,
 }
 
 /// The paper's rule, with the optional refinements of [`PolicyParams`] (all off by default).
@@ -188,6 +210,7 @@ pub fn choose(
             leading_repeats: 0,
             consecutive_failures,
             idle_pushes: 0,
+            consecutive_pushes: 0,
         },
     )
 }
@@ -214,6 +237,9 @@ pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
     if idle {
         return (Choice::Grasp(0), Reason::IdlePushes);
     }
+    if p.max_consecutive_pushes > 0 && x.consecutive_pushes >= p.max_consecutive_pushes {
+        return (Choice::Grasp(0), Reason::PushCap);
+    }
     if x.consecutive_failures >= p.max_consecutive_failures {
         return (Choice::Push(Some(0)), Reason::RepeatedFailures);
     }
@@ -222,6 +248,12 @@ pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
         return (Choice::Push(Some(0)), Reason::RepeatsOnly);
     }
     if x.global < p.t_global {
+        if let (true, Some(g)) = (p.sparse_needs_clear, p.clear_gdi) {
+            return match x.gdi.iter().take(n).position(|&v| v >= g) {
+                Some(i) => (Choice::Grasp(i), Reason::SparseScene),
+                None => (Choice::Push(Some(0)), Reason::SparseBlocked),
+            };
+        }
         return (Choice::Grasp(0), Reason::SparseScene);
     }
     let n = n.min(x.local.len());
@@ -330,6 +362,38 @@ mod tests {
                 }
             ),
             (Choice::Push(Some(0)), Reason::RepeatsOnly)
+        );
+        // Sparse scene: the first top candidate with free footprints, a push when none has.
+        let sparse = RuleInput { global: 1.0, ..x };
+        assert_eq!(
+            choose_with(&q, &sparse),
+            (Choice::Grasp(1), Reason::SparseScene)
+        );
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    gdi: &[90.0, 95.0, 80.0],
+                    ..sparse
+                }
+            ),
+            (Choice::Push(Some(0)), Reason::SparseBlocked)
+        );
+        // The paper's rule grasps the best in a sparse scene whatever its footprints.
+        assert_eq!(
+            choose_with(&p, &sparse),
+            (Choice::Grasp(0), Reason::SparseScene)
+        );
+        // After three pushes in a row, the best grasp.
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    consecutive_pushes: 3,
+                    ..blocked
+                }
+            ),
+            (Choice::Grasp(0), Reason::PushCap)
         );
         let nothing = RuleInput {
             n_candidates: 0,

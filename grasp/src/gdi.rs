@@ -40,6 +40,9 @@ pub(crate) struct RectScore {
     /// the surface over the first `WALL_PROBE_M` inside each end of the object's run, divided
     /// by that distance, the smaller of the two ends (∞ for vertical walls, 1 for 45° faces).
     pub wall_slope: f64,
+    /// Deepest valley of the surface inside the run (m): how far it dips between two higher
+    /// points, the lower of the two.
+    pub valley_m: f64,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -163,6 +166,7 @@ pub(crate) fn score_rect(
         opening_px,
         opening_m: None,
         wall_slope: f64::INFINITY,
+        valley_m: 0.0,
     })
 }
 
@@ -415,7 +419,38 @@ pub(crate) fn score_fitted(
         opening_px: 2.0 * half_open,
         opening_m: Some(2.0 * half_open * g.m_per_px),
         wall_slope,
+        valley_m: valley(&s.row_top, lo, hi),
     })
+}
+
+/// Deepest dip of the surface between two higher points within rows `lo..=hi` (m).
+fn valley(row_top: &[f32], lo: usize, hi: usize) -> f64 {
+    let r = &row_top[lo..=hi];
+    let n = r.len();
+    // Highest surface (smallest depth) up to each row from the left, and from the right.
+    let mut left = vec![f32::INFINITY; n];
+    let mut right = vec![f32::INFINITY; n];
+    let mut best = f32::INFINITY;
+    for i in 0..n {
+        if r[i].is_finite() {
+            best = best.min(r[i]);
+        }
+        left[i] = best;
+    }
+    best = f32::INFINITY;
+    for i in (0..n).rev() {
+        if r[i].is_finite() {
+            best = best.min(r[i]);
+        }
+        right[i] = best;
+    }
+    let mut v = 0.0f64;
+    for i in 0..n {
+        if r[i].is_finite() && left[i].is_finite() && right[i].is_finite() {
+            v = v.max((r[i] - left[i].max(right[i])) as f64);
+        }
+    }
+    v
 }
 
 /// How far inside each end of the object's run the side's steepness is read (m).

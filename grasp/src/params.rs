@@ -133,6 +133,15 @@ pub struct FittedScreen {
     /// pushes such a wedge out of the fingers instead of holding it (0 = off).
     #[serde(default = "default_min_wall_slope")]
     pub min_wall_slope: f64,
+    /// Grasps whose object run dips deeper than this between two higher points (two objects
+    /// side by side, or a hollow the plates would close across) rank after every other grasp
+    /// too (m; 0 = off).
+    #[serde(default = "default_max_valley")]
+    pub max_valley_m: f64,
+}
+
+fn default_max_valley() -> f64 {
+    0.005
 }
 
 fn default_min_wall_slope() -> f64 {
@@ -155,6 +164,7 @@ impl Default for FittedScreen {
             centre_search_m: 0.12,
             opening_margin_m: 0.01,
             min_wall_slope: default_min_wall_slope(),
+            max_valley_m: default_max_valley(),
         }
     }
 }
@@ -169,6 +179,7 @@ impl FittedScreen {
             ("screen.footprint_side_m", self.footprint_side_m),
             ("screen.centre_search_m", self.centre_search_m),
             ("screen.opening_margin_m", self.opening_margin_m),
+            ("screen.max_valley_m", self.max_valley_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(GraspError::InvalidParameter(format!(

@@ -361,9 +361,16 @@ impl GdiPlanner {
         let mut rectangles = 0usize;
         let mut rejected = 0usize;
         s.ranked.clear();
-        let min_wall_slope = match &p.screen {
-            Screen::Paper => 0.0,
-            Screen::Fitted(f) => f.min_wall_slope,
+        let (min_wall_slope, max_valley) = match &p.screen {
+            Screen::Paper => (0.0, f64::INFINITY),
+            Screen::Fitted(f) => (
+                f.min_wall_slope,
+                if f.max_valley_m > 0.0 {
+                    f.max_valley_m
+                } else {
+                    f64::INFINITY
+                },
+            ),
         };
         let kin = frame.intrinsics();
         for c in 0..n_clusters {
@@ -485,11 +492,12 @@ impl GdiPlanner {
                         cluster: c,
                     },
                     c * angles.len() + ai,
-                    r.wall_slope >= min_wall_slope,
+                    r.wall_slope >= min_wall_slope && r.valley_m <= max_valley,
                 ));
             }
         }
-        // Best first: grasps that meet steep sides (fitted screen), score, then GDI+, then the shallower centre (the higher object), then the
+        // Best first: grasps that meet steep sides around one surface (fitted screen), score,
+        // then GDI+, then the shallower centre (the higher object), then the
         // lower (cluster, angle) index.
         s.ranked.sort_by(|(a, ia, sa), (b, ib, sb)| {
             sb.cmp(sa)
@@ -499,6 +507,7 @@ impl GdiPlanner {
                 .then(ia.cmp(ib))
         });
         let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|(c, _, _)| c).collect();
+
         let diag = want_diag.then(|| GdiDiagnostics {
             object_mask: mask,
             area_fraction,

@@ -238,3 +238,39 @@ fn the_wall_slope_parameter_is_validated() {
         assert!(r.is_err(), "{bad} accepted");
     }
 }
+
+#[test]
+fn a_dip_inside_the_opening_ranks_after_a_single_surface() {
+    // Two 3 cm wide, 4 cm tall bars 3 cm apart with a 2 cm tall filler between them (two
+    // objects side by side, one opening would close across both) left; one 1.5 cm tall bar right.
+    let f = frame(
+        &[
+            (60, 80, 75, 160, 0.04),
+            (75, 80, 91, 160, 0.02),
+            (91, 80, 106, 160, 0.04),
+            (200, 80, 220, 160, 0.015),
+        ],
+        &[],
+    );
+    let planner = |max_valley_m: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                max_valley_m,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(2),
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    let on_pair = |c: &GraspCandidate| c.center.u < 150.0;
+    let off = planner(0.0)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(on_pair(&off[0]), "{:?}", off[0].center);
+    let on = planner(0.005)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(!on_pair(&on[0]), "{:?}", on[0].center);
+}
