@@ -360,8 +360,11 @@ fn a_push_that_cannot_be_planned_grasps_instead() {
 
 #[test]
 fn a_grasp_that_just_failed_is_not_repeated_on_the_unchanged_scene() {
+    // The candidates' footprints are not all free: without `sparse_needs_clear` the sparse
+    // scene grasps them (the repeat memory is what this test is about).
     let p = PolicyParams {
         t_global: 100.0,
+        sparse_needs_clear: false,
         ..PolicyParams::improved()
     };
     let mut pk = picker(
