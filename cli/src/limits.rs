@@ -3,24 +3,12 @@
 //! simulated camera, zero worker threads). Each bound is documented here and in
 //! docs/RELIABILITY.md; a value outside it is an error naming the option or the file and key.
 
-use dispick::PolicyParams;
-use dispick::grasp::GdiParams;
-use dispick::push::PushParams;
-
 /// Most worker threads (`--threads`).
 pub const MAX_THREADS: usize = 256;
-/// Most k-means iterations, restarts and clusters in `[gdi]` (`kmeans_max_iterations`,
-/// `kmeans_restarts`, `k_max`).
-pub const MAX_KMEANS_ITERATIONS: usize = 10_000;
-/// See [`MAX_KMEANS_ITERATIONS`].
-pub const MAX_KMEANS_RESTARTS: usize = 1_000;
-/// See [`MAX_KMEANS_ITERATIONS`].
-pub const MAX_K: usize = 1_000;
-/// Most candidates checked for local clutter (`[policy] top_n`) and most consecutive failures
-/// (`[policy] max_consecutive_failures`).
-pub const MAX_POLICY_COUNT: usize = 1_000;
-/// Largest median radius in `[gdi]` (`center_depth_radius`, `free_median_radius`), pixels.
-pub const MAX_RADIUS_PX: u32 = 100;
+pub use dispick::config::{
+    MAX_K, MAX_KMEANS_ITERATIONS, MAX_KMEANS_RESTARTS, MAX_POLICY_COUNT, MAX_RADIUS_PX,
+    check_params,
+};
 
 /// Parses and checks `--threads`: 1 ..= [`MAX_THREADS`].
 pub fn parse_threads(s: &str) -> Result<usize, String> {
@@ -56,78 +44,12 @@ pub fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-fn at_most(key: &str, v: usize, max: usize) -> Result<(), String> {
-    if v > max {
-        Err(format!("`{key}` = {v} is more than the {max} accepted"))
-    } else {
-        Ok(())
-    }
-}
-
-/// Checks the bounds of a parameter file's values beyond what the libraries' own `validate`
-/// checks: clutter thresholds are scores, so finite and not negative; iteration, restart, cluster
-/// and candidate counts and median radii are capped (constants of this module); sample counts at
-/// most the pixel cap.
-pub fn check_params(
-    gdi: &GdiParams,
-    policy: &PolicyParams,
-    push: &PushParams,
-) -> Result<(), String> {
-    for (key, t) in [
-        ("policy.t_global", policy.t_global),
-        ("policy.t_local", policy.t_local),
-    ] {
-        if !t.is_finite() || t < 0.0 {
-            return Err(format!(
-                "`{key}` = {t}: a clutter threshold is a score, finite and not negative"
-            ));
-        }
-    }
-    at_most("policy.top_n", policy.top_n, MAX_POLICY_COUNT)?;
-    at_most(
-        "policy.max_consecutive_failures",
-        policy.max_consecutive_failures,
-        MAX_POLICY_COUNT,
-    )?;
-    at_most(
-        "gdi.kmeans_max_iterations",
-        gdi.kmeans_max_iterations,
-        MAX_KMEANS_ITERATIONS,
-    )?;
-    at_most(
-        "gdi.kmeans_restarts",
-        gdi.kmeans_restarts,
-        MAX_KMEANS_RESTARTS,
-    )?;
-    at_most("gdi.k_max", gdi.k_max, MAX_K)?;
-    let px = dispick::core::MAX_IMAGE_PIXELS as usize;
-    at_most("gdi.max_samples", gdi.max_samples, px)?;
-    at_most("gdi.min_samples", gdi.min_samples, px)?;
-    for (key, r) in [
-        ("gdi.center_depth_radius", gdi.center_depth_radius),
-        ("gdi.free_median_radius", gdi.free_median_radius),
-    ] {
-        at_most(key, r as usize, MAX_RADIUS_PX as usize)?;
-    }
-    for (key, v) in [
-        ("push.free_tolerance_m", push.free_tolerance_m),
-        ("push.gap_depth_m", push.gap_depth_m),
-        ("push.gap_min_run_m", push.gap_min_run_m),
-        ("push.gap_search_m", push.gap_search_m),
-        ("push.max_length_m", push.max_length_m),
-        ("push.end_margin_m", push.end_margin_m),
-        ("push.push_height_m", push.push_height_m),
-    ] {
-        if !v.is_finite() || !(0.0..=10.0).contains(&v) {
-            return Err(format!("`{key}` = {v} m: expected 0 ..= 10 m"));
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dispick::PolicyParams;
+    use dispick::grasp::GdiParams;
+    use dispick::push::PushParams;
 
     #[test]
     fn threads_and_resolution() {

@@ -32,6 +32,10 @@
 //! # Ok::<(), dispick::core::Error>(())
 //! ```
 //!
+//! [`config`] reads the parameter files (`[gdi]`, `[policy]`, `[push]`, `[singulate]`) that
+//! override a variant, and [`document`] is the JSON decision document of `dispick plan --json`
+//! (shared by the CLI and the Python package).
+//!
 //! Not for: driving a robot or a camera (the [`robot`] module computes poses, joints and times;
 //! talking to the controller is the user's), or learned grasping.
 
@@ -42,6 +46,8 @@ pub use dispick_kestimate as kestimate;
 pub use dispick_push as push;
 pub use image;
 
+pub mod config;
+pub mod document;
 mod picker;
 mod policy;
 pub mod robot;
