@@ -42,11 +42,16 @@ impl Simulation {
                 // Merge over the defaults so that a partial table keeps the other values.
                 let mut base = toml::Value::try_from(SimConfig::default())
                     .map_err(|e| value_error(format!("{label}: {e}")))?;
-                merge(&mut base, &toml::Value::Table(table), "")
-                    .map_err(|m| value_error(format!("{label}: {m}")))?;
-                base.try_into().map_err(|e: toml::de::Error| {
+                let user = toml::Value::Table(table);
+                merge(&mut base, &user, "").map_err(|m| value_error(format!("{label}: {m}")))?;
+                let cfg: SimConfig = base.try_into().map_err(|e: toml::de::Error| {
                     value_error(format!("{label}: {}", e.message()))
-                })?
+                })?;
+                // A key serde skipped (a typo) is not in the configuration read back.
+                let back = toml::Value::try_from(&cfg)
+                    .map_err(|e| value_error(format!("{label}: {e}")))?;
+                all_known(&user, &back, "").map_err(|m| value_error(format!("{label}: {m}")))?;
+                cfg
             }
         };
         match objects {
@@ -243,6 +248,24 @@ fn push_of(action: &Bound<'_, PyAny>) -> PyResult<PushPlan> {
     Err(value_error(
         "push: give a Decision of kind \"push\" or a Push",
     ))
+}
+
+/// Errors when a key of `user` is missing from `back` (the configuration read back).
+fn all_known(user: &toml::Value, back: &toml::Value, at: &str) -> Result<(), String> {
+    if let (toml::Value::Table(u), toml::Value::Table(b)) = (user, back) {
+        for (k, uv) in u {
+            let path = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            match b.get(k) {
+                Some(bv) => all_known(uv, bv, &path)?,
+                None => return Err(format!("unknown parameter `{path}`")),
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Overlays `user` onto `base` table by table; keys the defaults lack are errors.

@@ -128,11 +128,25 @@ def test_wrong_config(tmp_path):
         dispick.Picker(config=3)
 
 
+def test_simulation_config():
+    sim = dispick.Simulation(config={"pile": {"count_min": 2, "count_max": 2}})
+    assert sim.config["pile"]["count_max"] == 2
+    assert sim.new_heap(0, 0)["requested"] == 2
+    kinds = dispick.Simulation.object_kinds()
+    assert len(kinds) > 5
+    sim = dispick.Simulation(objects=kinds[:1] * 1)
+    assert sim.config["pile"]["kinds"] == kinds[:1]
+
+
 def test_wrong_simulation_input():
     with pytest.raises(ValueError, match="at least one object"):
         dispick.Simulation(objects=0)
     with pytest.raises(ValueError, match="unknown table \\[scenery\\]"):
         dispick.Simulation(config={"scenery": {}})
+    with pytest.raises(ValueError, match="unknown parameter `pile.count_maxx`"):
+        dispick.Simulation(config={"pile": {"count_maxx": 3}})
+    with pytest.raises(ValueError, match="config"):
+        dispick.Simulation(config={"pile": {"count_max": "three"}})
     with pytest.raises(ValueError):
         dispick.Simulation(objects=["no_such_object"]).new_heap(0, 0)
     sim = dispick.Simulation(objects=2)
