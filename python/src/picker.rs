@@ -2,7 +2,7 @@
 
 use crate::arrays::{
     as_ndarray, color_array, color_image, config_table, depth_image, f32_array, intrinsics, is_str,
-    joints, json_to_py, k_matrix, matrix4, to_py,
+    joints, k_matrix, matrix4, to_py,
 };
 use crate::errors::{core_error, value_error};
 use dispick::core::{
@@ -124,17 +124,9 @@ impl Picker {
             CoreDecision::Push(_) => Pending::Push,
             CoreDecision::Done => Pending::None,
         };
+        // The document is serialised only when asked for (`to_dict()`, the getters).
         let doc = dispick::document::plan_struct(&decision, &trace, self.variant, &frame, 0.0);
-        // The text keeps the document's key order for `to_dict()`; the value serves the getters.
-        let text = serde_json::to_string(&doc)
-            .map_err(|e| value_error(format!("cannot encode the decision: {e}")))?;
-        let doc = serde_json::to_value(&doc)
-            .map_err(|e| value_error(format!("cannot encode the decision: {e}")))?;
-        Ok(Decision {
-            decision,
-            doc,
-            text,
-        })
+        Ok(Decision { decision, doc })
     }
 
     /// Feed back what happened when the last decision was executed: ``True``/``False`` (the
@@ -195,6 +187,11 @@ impl Picker {
     }
 }
 
+/// True when some pixel has depth (`DepthImage::stats` would also sort for the median).
+fn has_valid(d: &dispick::core::DepthImage) -> bool {
+    d.data().iter().any(|x| !x.is_nan())
+}
+
 /// The frame of `decide`'s arguments, and whether the workspace is to be detected.
 fn build_frame(
     color: &Bound<'_, PyAny>,
@@ -213,7 +210,7 @@ fn build_frame(
             d.height()
         )));
     }
-    if d.stats().is_none() {
+    if !has_valid(&d) {
         return Err(value_error("depth has no valid pixel"));
     }
     let k = intrinsics(k, w, h)?;
@@ -247,7 +244,7 @@ fn build_frame(
                     img.height()
                 )));
             }
-            if img.stats().is_none() {
+            if !has_valid(&img) {
                 return Err(value_error("background depth has no valid pixel"));
             }
             Background::Image(img)
@@ -381,8 +378,7 @@ fn robot_cell(hand_eye: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RobotCell>
 #[pyclass(module = "dispick", frozen)]
 pub struct Decision {
     pub(crate) decision: CoreDecision,
-    doc: serde_json::Value,
-    text: String,
+    doc: dispick::document::PlanDocument,
 }
 
 #[pymethods]
@@ -396,7 +392,7 @@ impl Decision {
     /// Why the rule chose it (for example ``"low_global_clutter"``).
     #[getter]
     fn reason<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["reason"])
+        to_py(py, &self.doc.reason)
     }
 
     /// The chosen grasp (``None`` unless ``kind == "grasp"``).
@@ -421,47 +417,47 @@ impl Decision {
     /// the local scores of the top candidates.
     #[getter]
     fn clutter<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["clutter"])
+        to_py(py, &self.doc.clutter)
     }
 
     /// Stage timings in milliseconds: ``workspace``, ``clutter``, ``grasp``, ``push``, ``total``.
     #[getter]
     fn timing_ms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["timing_ms"])
+        to_py(py, &self.doc.timing_ms)
     }
 
     /// The ranked grasp candidates, as dicts.
     #[getter]
     fn candidates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["candidates"])
+        to_py(py, &self.doc.candidates)
     }
 
     /// The robot side (with ``hand_eye``): TCP pose, joints, ``reachable``, ``motion_s``; else
     /// ``None``.
     #[getter]
     fn robot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["robot"])
+        to_py(py, &self.doc.robot)
     }
 
     /// Non-fatal findings about the frame or the decision.
     #[getter]
     fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.doc["warnings"])
+        to_py(py, &self.doc.warnings)
     }
 
     /// The whole decision document: the keys, in the same order, and the values of
     /// ``dispick plan --json``.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        py.import("json")?
-            .getattr("loads")?
-            .call1((self.text.as_str(),))
+        let text = serde_json::to_string(&self.doc)
+            .map_err(|e| value_error(format!("cannot encode the decision: {e}")))?;
+        py.import("json")?.getattr("loads")?.call1((text,))
     }
 
     fn __repr__(&self) -> String {
         format!(
             "Decision(kind={:?}, reason={})",
             self.decision.kind(),
-            self.doc["reason"]
+            serde_json::to_string(&self.doc.reason).unwrap_or_default()
         )
     }
 }
