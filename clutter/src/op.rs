@@ -557,6 +557,98 @@ fn padded_row<T: Real, const B: usize, const FMA: bool>(
     }
 }
 
+/// Whether [`padded_rows_multi`] can run `ops` together: every operator in reflect-101 padded
+/// form over the same row length with kernels of one length (then every output goes through its
+/// interior kernel on the one padded copy of the row), `NF` of them at most
+/// [`MULTI_MAX_TAPS`] long.
+pub(crate) fn multi_ok<T: Real>(ops: &[Op1d<T>]) -> bool {
+    let Some(first) = ops.first() else {
+        return false;
+    };
+    ops.iter().all(|op| {
+        matches!(op.pad, Pad::Reflect)
+            && op.n_in == first.n_in
+            && op.n_out == op.n_in
+            && op.kernel.len() == first.kernel.len()
+            && op.kernel.len() <= MULTI_MAX_TAPS
+    })
+}
+
+/// Longest kernel [`padded_rows_multi`] takes.
+pub(crate) const MULTI_MAX_TAPS: usize = 32;
+
+/// `dst[m·n ..][..n] = ops[m](src)` for every operator of `ops` (see [`multi_ok`]), `NF`
+/// filters at a time: each loaded input vector feeds `NF` accumulators and each broadcast
+/// weight `B / lanes` of them, where one filter at a time ([`apply_row`]) loads once per
+/// multiply-add.  Each output sums the same products in the same order as [`apply_row`], so
+/// the result is bit-identical.
+#[inline(always)]
+pub(crate) fn padded_rows_multi<T: Real, const B: usize, const NF: usize, const FMA: bool>(
+    ops: &[Op1d<T>],
+    src: &[T],
+    dst: &mut [T],
+    buf: &mut Vec<T>,
+) {
+    let n = ops[0].n_in;
+    let kl = ops[0].kernel.len();
+    let hs = kl / 2;
+    if buf.len() < n + 2 * hs {
+        buf.resize(n + 2 * hs, T::ZERO);
+    }
+    let p = &mut buf[..n + 2 * hs];
+    p[hs..hs + n].copy_from_slice(&src[..n]);
+    for d in 1..=hs {
+        p[hs - d] = src[refl(-(d as isize), n)];
+        p[hs + n - 1 + d] = src[refl((n - 1 + d) as isize, n)];
+    }
+    let p = &*p;
+    for (g, group) in ops.chunks(NF).enumerate() {
+        let nf = group.len();
+        // Kernels of the group, tap-major (`kt[t][f]`), zero-filled past `nf`.
+        let mut kt = [[T::ZERO; NF]; MULTI_MAX_TAPS];
+        let kt = &mut kt[..kl];
+        for (f, op) in group.iter().enumerate() {
+            for (t, &w) in op.kernel.iter().enumerate() {
+                kt[t][f] = w;
+            }
+        }
+        if n < B {
+            for (f, op) in group.iter().enumerate() {
+                let m = g * NF + f;
+                for o in 0..n {
+                    let mut acc = T::ZERO;
+                    for (t, &w) in op.kernel.iter().enumerate() {
+                        acc = madd::<T, FMA>(w, p[o + t], acc);
+                    }
+                    dst[m * n + o] = acc;
+                }
+            }
+            continue;
+        }
+        let mut o = 0;
+        loop {
+            let mut acc = [[T::ZERO; B]; NF];
+            for (t, ws) in kt.iter().enumerate() {
+                let xs: &[T; B] = p[o + t..o + t + B].try_into().expect("block");
+                for f in 0..NF {
+                    let w = ws[f];
+                    for j in 0..B {
+                        acc[f][j] = madd::<T, FMA>(w, xs[j], acc[f][j]);
+                    }
+                }
+            }
+            for (f, a) in acc.iter().enumerate().take(nf) {
+                let m = g * NF + f;
+                dst[m * n + o..m * n + o + B].copy_from_slice(a);
+            }
+            if o + B == n {
+                break;
+            }
+            o = (o + B).min(n - B);
+        }
+    }
+}
+
 /// `dst[x] = Σ (w, off) ∈ pairs: w · src[off + x]` (the column pass: rows combined
 /// element-wise), register-blocked like [`apply_row`].
 #[inline(always)]

@@ -48,9 +48,9 @@ pub(crate) struct LevelPlan {
     col_y: Op1d<f64>,
     con_x: Op1d<f64>,
     con_y: Op1d<f64>,
-    dogi_x: Op1d<f64>,
+    /// x-passes of the inner and outer DoG Gaussians (run together, see [`xrows`]).
+    dog_x: [Op1d<f64>; 2],
     dogi_y: Op1d<f64>,
-    dogo_x: Op1d<f64>,
     dogo_y: Op1d<f64>,
     /// x-pass orientation filters: H_X, H_Y, RE_V[..], RO_V[..].
     ori_x: Vec<Op1d<f32>>,
@@ -152,9 +152,8 @@ impl LevelPlan {
             col_y: ovl(h, &gcol),
             con_x: ovl(w, &gcon),
             con_y: ovl(h, &gcon),
-            dogi_x: conv(w, &gi),
+            dog_x: [conv(w, &gi), conv(w, &go)],
             dogi_y: conv(h, &gi),
-            dogo_x: conv(w, &go),
             dogo_y: conv(h, &go),
             ori_x,
             ori_y,
@@ -271,8 +270,6 @@ pub(crate) struct Buffers {
     t32: Vec<f32>,
     rings: Rings,
     scratch: Scratch,
-    /// Memo of RGB → Lab (key = 24-bit colour).
-    lab_cache: Vec<(u32, [f32; 3])>,
     /// Collapsed colour, contrast, orientation maps (full size, un-normalised).
     pub collapsed: [Vec<f32>; 3],
     /// FC map.
@@ -430,6 +427,74 @@ impl<T: Real> WithSimd for Gather2<'_, T> {
     }
 }
 
+struct LabRows<'a> {
+    t: &'a crate::lab::LabTables,
+    rgb: &'a [u8],
+    l: &'a mut [f64],
+    a: &'a mut [f64],
+    b: &'a mut [f64],
+}
+impl WithSimd for LabRows<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        crate::lab::lab_rows(self.t, self.rgb, self.l, self.a, self.b);
+    }
+}
+
+struct MultiRow<'a, T> {
+    ops: &'a [Op1d<T>],
+    src: &'a [T],
+    dst: &'a mut [T],
+    buf: &'a mut Vec<T>,
+}
+impl<T: Real> WithSimd for MultiRow<'_, T> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let wide = std::mem::size_of::<T>() == 4;
+        let (o, s, d, b) = (self.ops, self.src, self.dst, self.buf);
+        #[cfg(target_arch = "x86_64")]
+        if TypeId::of::<S>() == TypeId::of::<pulp::x86::V4>() {
+            // 4 filters × 4 zmm (f32) / 2 filters × 4 zmm (f64): 16 or 8 accumulators.
+            if wide {
+                op::padded_rows_multi::<T, 64, 4, true>(o, s, d, b);
+            } else {
+                op::padded_rows_multi::<T, 32, 2, true>(o, s, d, b);
+            }
+            return;
+        }
+        if TypeId::of::<S>() != TypeId::of::<pulp::Scalar>() {
+            // 3 (f32) or 2 (f64) filters × 4 ymm: 12 or 8 of the 16 registers.
+            if wide {
+                op::padded_rows_multi::<T, 32, 3, true>(o, s, d, b);
+            } else {
+                op::padded_rows_multi::<T, 16, 2, true>(o, s, d, b);
+            }
+            return;
+        }
+        if wide {
+            op::padded_rows_multi::<T, 16, 2, false>(o, s, d, b);
+        } else {
+            op::padded_rows_multi::<T, 8, 2, false>(o, s, d, b);
+        }
+    }
+}
+
+/// `dst[m·w ..][..w] = ops[m](src)` for every operator: together when [`op::multi_ok`]
+/// (one padded copy, each load feeding several filters), else one by one.
+#[inline(never)]
+fn xrows<T: Real>(arch: Arch, ops: &[Op1d<T>], src: &[T], dst: &mut [T]) {
+    if op::multi_ok(ops) {
+        T::with_pad_buf(|buf| arch.dispatch(MultiRow { ops, src, dst, buf }));
+    } else {
+        let w = src.len();
+        for (m, opx) in ops.iter().enumerate() {
+            xrow(arch, opx, src, &mut dst[m * w..(m + 1) * w]);
+        }
+    }
+}
+
 #[inline(never)]
 fn yrow2<T: Real>(arch: Arch, pairs: &[(T, T, usize)], src: &[T], da: &mut [T], db: &mut [T]) {
     arch.dispatch(Gather2 { pairs, src, da, db });
@@ -488,7 +553,6 @@ pub(crate) fn compute(
         t32,
         rings,
         scratch,
-        lab_cache,
         collapsed,
         fc,
     } = b;
@@ -496,32 +560,22 @@ pub(crate) fn compute(
     let nl = plan.levels.len();
     levels.resize_with(nl, LevelBufs::default);
 
-    // Lab at level 0.
-    let lut = crate::lab::linear_lut();
+    // Lab at level 0 (bit-identical table form of the conversion; tables built once).
+    static LAB: std::sync::OnceLock<crate::lab::LabTables> = std::sync::OnceLock::new();
+    let tables = LAB.get_or_init(crate::lab::LabTables::new);
     {
         let n = w * h;
         for c in levels[0].lab.iter_mut() {
             resize(c, n);
         }
         let [l, a, bb] = &mut levels[0].lab;
-        // Direct-mapped memo of the (pure) colour conversion: camera frames repeat colours a lot.
-        const BITS: u32 = 16;
-        if lab_cache.len() != 1 << BITS {
-            lab_cache.clear();
-            lab_cache.resize(1 << BITS, (u32::MAX, [0.0; 3]));
-        }
-        for (i, px) in rgb.chunks_exact(3).enumerate() {
-            let key = u32::from(px[0]) << 16 | u32::from(px[1]) << 8 | u32::from(px[2]);
-            let slot = (key.wrapping_mul(0x9E37_79B1) >> (32 - BITS)) as usize;
-            let e = &mut lab_cache[slot];
-            if e.0 != key {
-                *e = (key, crate::lab::lab(&lut, px[0], px[1], px[2]));
-            }
-            let v = e.1;
-            l[i] = f64::from(v[0]);
-            a[i] = f64::from(v[1]);
-            bb[i] = f64::from(v[2]);
-        }
+        arch.dispatch(LabRows {
+            t: tables,
+            rgb,
+            l,
+            a,
+            b: bb,
+        });
     }
     // Pyramid.
     for k in 0..nl.saturating_sub(1) {
@@ -618,6 +672,10 @@ pub(crate) fn compute(
 #[derive(Default)]
 pub(crate) struct Ring<T> {
     data: Vec<T>,
+    /// First element of slot 0: `data` is over-allocated so that slot 0 starts on a 64-byte
+    /// boundary (then every row does when `row` is a multiple of 64 bytes, e.g. widths that
+    /// are multiples of 16): the column passes' vector loads then never split cache lines.
+    base: usize,
     cap: usize,
     row: usize,
     next: usize,
@@ -625,17 +683,20 @@ pub(crate) struct Ring<T> {
 
 impl<T: Real> Ring<T> {
     fn reset(&mut self, cap: usize, row: usize, start: usize) {
-        grow(&mut self.data, cap * row);
+        let extra = 64 / std::mem::size_of::<T>();
+        grow(&mut self.data, cap * row + extra);
+        let addr = self.data.as_ptr() as usize;
+        self.base = ((64 - addr % 64) % 64) / std::mem::size_of::<T>();
         self.cap = cap;
         self.row = row;
         self.next = start;
     }
     fn slot_mut(&mut self, r: usize) -> &mut [T] {
-        let s = (r % self.cap) * self.row;
+        let s = self.base + (r % self.cap) * self.row;
         &mut self.data[s..s + self.row]
     }
     fn data(&self) -> &[T] {
-        &self.data[..self.cap * self.row]
+        &self.data[self.base..self.base + self.cap * self.row]
     }
 }
 
@@ -879,10 +940,7 @@ fn contrast_level(
                 while ra.next < need {
                     let y = ra.next;
                     let src = &l[y * w..(y + 1) * w];
-                    let slot = ra.slot_mut(y);
-                    let (r0, r1) = slot.split_at_mut(w);
-                    xrow(arch, &lp.dogi_x, src, r0);
-                    xrow(arch, &lp.dogo_x, src, r1);
+                    xrows(arch, &lp.dog_x, src, &mut ra.slot_mut(y)[..2 * w]);
                     ra.next += 1;
                 }
                 grow(&mut s.a64, 2 * w);
@@ -971,9 +1029,7 @@ fn orient_level(
                             *d = v as f32;
                         }
                         let slot = o1.slot_mut(y);
-                        for (m, opx) in lp.ori_x.iter().enumerate() {
-                            xrow(arch, opx, &s.a32[..w], &mut slot[m * w..(m + 1) * w]);
-                        }
+                        xrows(arch, &lp.ori_x, &s.a32[..w], &mut slot[..n_ori * w]);
                         o1.next += 1;
                     }
                     // Filter responses H, V, A_even, A_odd at rows q (and q + 1), then energies.
@@ -1131,18 +1187,20 @@ impl WithSimd for ColourFin<'_> {
     }
 }
 
-/// Cube root of `x ≥ 0` to ~1e-12 relative (bit-level guess + 3 Newton steps); libm's `cbrt`
-/// is a measurable share of the frame time.
-/// Branch-free so that it vectorises; `x = 0` (and subnormal `x`) give 0.
+/// Cube root of `x ≥ 0` to ~1e-14 relative: the reciprocal cube root `r` from a bit-level
+/// guess (≤ 3.5 % off) and 4 division-free Newton steps `r += r(1 − x r³)/3`, then `x r²`.
+/// libm's `cbrt` (and Newton on the cube root itself, one division per step) were a measurable
+/// share of the frame time.  Branch-free so that it vectorises; `x = 0` (and subnormal `x`)
+/// give 0.
 #[inline(always)]
 fn cbrt_fast(x: f64) -> f64 {
     let pos = x >= f64::MIN_POSITIVE;
     let xs = if pos { x } else { 1.0 };
-    let mut y = f64::from_bits(xs.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    let mut r = f64::from_bits(0x553E_F0FF_289D_D796 - xs.to_bits() / 3);
     for _ in 0..4 {
-        y -= (y - xs / (y * y)) * (1.0 / 3.0);
+        r += r * (1.0 - xs * r * r * r) * (1.0 / 3.0);
     }
-    if pos { y } else { 0.0 }
+    if pos { xs * r * r } else { 0.0 }
 }
 
 /// Pooled energies (H, V, L, R rows) → hv, dd, hv², hv·dd, dd² rows.
