@@ -1,0 +1,716 @@
+//! A virtual top-down view of a frame whose camera looks at the support at a slant.
+//!
+//! The paper plans grasps along the camera axis, which is top-down in the world only when the
+//! camera looks straight down at the table. For an oblique camera, [`TopDownView::render`]
+//! re-projects the frame's point cloud into a virtual pinhole camera whose optical axis is the
+//! support normal (looking down at the support from the real camera's distance): colour, depth
+//! and intrinsics, with **missing depth wherever nothing projects** (occluded table behind
+//! objects, depth discontinuities, outside the cloud) — unknown, never free space. In that view
+//! camera-z is the distance along the normal, so "background depth − depth" is the height above
+//! the support and a grasp along the virtual axis approaches along −normal: the unchanged
+//! planners run on [`TopDownView::frame`] and [`TopDownView::map_grasp`] /
+//! [`TopDownView::map_push`] bring the result back to the real camera.
+//!
+//! Rendering: every 2×2 block of valid pixels gives two triangles, rasterised with a z-buffer
+//! into the virtual image (vertex colours interpolated); a triangle whose camera-z spread exceeds
+//! [`TopDownParams::max_jump_m`] + [`TopDownParams::max_jump_rel`] · z spans a depth
+//! discontinuity and is dropped. Only points within the height band above the support are drawn.
+
+use crate::camera::CameraIntrinsics;
+use crate::depth::DepthImage;
+use crate::error::{Error, Result};
+use crate::frame::{Background, Plane, RgbdFrame};
+use crate::geometry::{Mask, Pixel, Workspace};
+use crate::types::{GraspCandidate, PushPlan};
+use image::RgbImage;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`TopDownView::render`] and of when to use it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TopDownParams {
+    /// Use the view when the support normal is tilted more than this against the optical axis,
+    /// degrees (the plausibility check warns `tilted_camera` from 30°).
+    pub min_tilt_deg: f64,
+    /// Longest side of the virtual image, pixels (the focal length is lowered to fit).
+    pub max_side: u32,
+    /// Absolute part of the depth-discontinuity threshold of a triangle, metres.
+    pub max_jump_m: f64,
+    /// Relative part (times the camera-z) of the depth-discontinuity threshold.
+    pub max_jump_rel: f64,
+    /// Points lower than this above the support are not drawn, metres (negative: below it).
+    pub min_height_m: f64,
+    /// Points higher than this above the support are not drawn, metres.
+    pub max_height_m: f64,
+}
+
+impl Default for TopDownParams {
+    fn default() -> Self {
+        TopDownParams {
+            min_tilt_deg: 30.0,
+            max_side: 1280,
+            max_jump_m: 0.01,
+            max_jump_rel: 0.02,
+            min_height_m: -0.05,
+            max_height_m: 0.6,
+        }
+    }
+}
+
+impl TopDownParams {
+    /// Checks the parameters.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for non-finite or out-of-range values.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::InvalidParameter(m));
+        if !(self.min_tilt_deg.is_finite() && (0.0..90.0).contains(&self.min_tilt_deg)) {
+            return bad(format!(
+                "min_tilt_deg must be in [0, 90), got {}",
+                self.min_tilt_deg
+            ));
+        }
+        if self.max_side < 49 {
+            return bad(format!(
+                "max_side must be at least 49, got {}",
+                self.max_side
+            ));
+        }
+        if !(self.max_jump_m.is_finite()
+            && self.max_jump_m >= 0.0
+            && self.max_jump_rel.is_finite()
+            && self.max_jump_rel >= 0.0)
+        {
+            return bad("max_jump_m and max_jump_rel must be finite and ≥ 0".into());
+        }
+        if !(self.min_height_m.is_finite()
+            && self.max_height_m.is_finite()
+            && self.min_height_m < self.max_height_m)
+        {
+            return bad(format!(
+                "need finite min_height_m < max_height_m, got {} and {}",
+                self.min_height_m, self.max_height_m
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The virtual camera of a [`TopDownView`], for traces and JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TopDownInfo {
+    /// Tilt of the support normal against the real optical axis, degrees.
+    pub tilt_deg: f64,
+    /// Distance of the virtual camera from the support (the real camera's), metres.
+    pub distance_m: f64,
+    /// Virtual image width, pixels.
+    pub width: u32,
+    /// Virtual image height, pixels.
+    pub height: u32,
+    /// Virtual intrinsics `[fx, fy, cx, cy]`.
+    pub intrinsics: [f64; 4],
+    /// Pose of the virtual camera in the real camera frame, row-major 4×4, metres.
+    pub virtual_to_camera: [[f64; 4]; 4],
+    /// Share of the virtual image with depth.
+    pub valid_fraction: f64,
+}
+
+/// A grasp of the virtual view in the real camera frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TopDownGrasp {
+    /// Grasp point in the real camera frame, metres.
+    pub point_camera_m: Point3<f64>,
+    /// Approach direction (unit, real camera frame): −normal of the support.
+    pub approach_camera: Vector3<f64>,
+    /// Closing axis (unit, real camera frame, parallel to the support).
+    pub closing_axis_camera: Vector3<f64>,
+    /// Gripper pose in the real camera frame, row-major 4×4: x = closing axis, z = approach,
+    /// origin at the grasp point.
+    pub pose_camera: [[f64; 4]; 4],
+}
+
+/// A frame re-rendered as seen by a camera looking along the support normal (module docs).
+#[derive(Clone, Debug)]
+pub struct TopDownView {
+    frame: RgbdFrame,
+    /// Virtual camera → real camera.
+    to_camera: Isometry3<f64>,
+    tilt_deg: f64,
+    distance_m: f64,
+    valid_fraction: f64,
+}
+
+/// Tilt of a support plane against the optical axis, degrees.
+pub fn plane_tilt_deg(plane: &Plane) -> f64 {
+    (-plane.normal.z).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn rows(m: &Isometry3<f64>) -> [[f64; 4]; 4] {
+    let h = m.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| h[(r, c)]))
+}
+
+impl TopDownView {
+    /// The view of `frame` along the normal of `plane` (the frame's support plane, camera
+    /// frame). Only pixels of the frame's workspace (all pixels without one) within the height
+    /// band are drawn; the view's workspace is where a drawn triangle came from workspace pixels
+    /// only, its background the support plane (a constant depth), and its colour holes are
+    /// filled from the nearest drawn pixel for the clutter side (depth stays missing).
+    ///
+    /// Errors: [`Error::InvalidParameter`] (parameters, a non-unit or non-finite plane normal, a
+    /// plane the camera is not in front of), [`Error::EmptyScene`] when fewer than three valid
+    /// points are in the band, or when the view would be smaller than 49 pixels a side.
+    pub fn render(frame: &RgbdFrame, plane: &Plane, params: &TopDownParams) -> Result<Self> {
+        params.validate()?;
+        let n = plane.normal;
+        if !(n.iter().all(|v| v.is_finite())
+            && (n.norm() - 1.0).abs() < 1e-6
+            && plane.offset.is_finite())
+        {
+            return Err(Error::InvalidParameter(format!(
+                "the support normal must be a finite unit vector, got {n:?}"
+            )));
+        }
+        let distance = -plane.offset;
+        if distance <= 0.0 {
+            return Err(Error::InvalidParameter(format!(
+                "the camera must be in front of the support (distance {distance} m)"
+            )));
+        }
+        let k = *frame.intrinsics();
+        let (w, h) = (frame.width() as usize, frame.height() as usize);
+        let depth = frame.depth().data();
+        // Real-camera points in the band, their workspace flag.
+        let mut pts: Vec<Option<Point3<f64>>> = vec![None; w * h];
+        let (mut n_ok, mut z_sum) = (0usize, 0.0f64);
+        let mut foot = Vector3::zeros();
+        for v in 0..h {
+            for u in 0..w {
+                let z = f64::from(depth[v * w + u]);
+                if !z.is_finite() || z <= 0.0 {
+                    continue;
+                }
+                let p = Point3::new(
+                    (u as f64 - k.cx) / k.fx * z,
+                    (v as f64 - k.cy) / k.fy * z,
+                    z,
+                );
+                let ht = plane.signed_distance(&p);
+                if ht < params.min_height_m || ht > params.max_height_m {
+                    continue;
+                }
+                pts[v * w + u] = Some(p);
+                if frame.in_workspace(u as u32, v as u32) {
+                    n_ok += 1;
+                    z_sum += z;
+                    foot += p.coords - n * ht;
+                }
+            }
+        }
+        if n_ok < 3 {
+            return Err(Error::EmptyScene(
+                "fewer than three valid workspace points near the support".into(),
+            ));
+        }
+        foot /= n_ok as f64;
+        let z_mean = z_sum / n_ok as f64;
+        // Virtual camera: z along −normal, x the real x axis projected onto the support.
+        let zv = -n;
+        let ex = Vector3::x();
+        let mut xv = ex - zv * ex.dot(&zv);
+        if xv.norm() < 1e-6 {
+            xv = Vector3::y() - zv * zv.y;
+        }
+        let xv = xv.normalize();
+        let yv = zv.cross(&xv);
+        let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[xv, yv, zv]));
+        let centre = foot + n * distance;
+        let to_camera = Isometry3::from_parts(
+            Translation3::from(centre),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        );
+        let to_virtual = to_camera.inverse();
+        // Pixel size at the support = the real pixel size at the workspace's mean depth.
+        let mut f = distance * k.mean_focal() / z_mean;
+        let vpts: Vec<Option<Point3<f64>>> =
+            pts.iter().map(|p| p.map(|p| to_virtual * p)).collect();
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for (i, p) in vpts.iter().enumerate() {
+            if let Some(p) = p
+                && p.z > 1e-6
+                && frame.in_workspace((i % w) as u32, (i / w) as u32)
+            {
+                let (a, b) = (p.x / p.z, p.y / p.z);
+                x0 = x0.min(a);
+                x1 = x1.max(a);
+                y0 = y0.min(b);
+                y1 = y1.max(b);
+            }
+        }
+        if !(x1 > x0 && y1 > y0) {
+            return Err(Error::EmptyScene(
+                "the workspace has no extent in the view".into(),
+            ));
+        }
+        let side = f * (x1 - x0).max(y1 - y0);
+        if side > f64::from(params.max_side - 1) {
+            f *= f64::from(params.max_side - 1) / side;
+        }
+        let vw = (f * (x1 - x0)).ceil() as u32 + 1;
+        let vh = (f * (y1 - y0)).ceil() as u32 + 1;
+        if vw < 49 || vh < 49 {
+            return Err(Error::EmptyScene(format!(
+                "the top-down view would be {vw}x{vh} pixels (at least 49 a side needed)"
+            )));
+        }
+        let kv = CameraIntrinsics::new(f, f, -f * x0, -f * y0, vw, vh)?;
+        let (vwu, vhu) = (vw as usize, vh as usize);
+        let mut zbuf = vec![f32::NAN; vwu * vhu];
+        let mut col = vec![[0u8; 3]; vwu * vhu];
+        let mut inws = vec![false; vwu * vhu];
+        let rgb = frame.rgb();
+        let proj = |i: usize| -> Option<(f64, f64, f64)> {
+            vpts[i].and_then(|p| {
+                (p.z > 1e-6).then(|| (kv.fx * p.x / p.z + kv.cx, kv.fy * p.y / p.z + kv.cy, p.z))
+            })
+        };
+        for v in 0..h.saturating_sub(1) {
+            for u in 0..w.saturating_sub(1) {
+                let ids = [
+                    v * w + u,
+                    v * w + u + 1,
+                    (v + 1) * w + u,
+                    (v + 1) * w + u + 1,
+                ];
+                for tri in [[0usize, 1, 2], [1, 3, 2]] {
+                    let t = tri.map(|j| ids[j]);
+                    let (Some(a), Some(b), Some(c)) = (proj(t[0]), proj(t[1]), proj(t[2])) else {
+                        continue;
+                    };
+                    let zr = t.map(|i| f64::from(depth[i]));
+                    let (lo, hi) = (zr[0].min(zr[1]).min(zr[2]), zr[0].max(zr[1]).max(zr[2]));
+                    if hi - lo > params.max_jump_m + params.max_jump_rel * lo {
+                        continue;
+                    }
+                    let ws = t
+                        .iter()
+                        .all(|&i| frame.in_workspace((i % w) as u32, (i / w) as u32));
+                    let cs = t.map(|i| rgb.get_pixel((i % w) as u32, (i / w) as u32).0);
+                    raster(
+                        [a, b, c],
+                        cs,
+                        ws,
+                        (vwu, vhu),
+                        &mut zbuf,
+                        &mut col,
+                        &mut inws,
+                    );
+                }
+            }
+        }
+        let valid = zbuf.iter().filter(|z| !z.is_nan()).count();
+        if valid < 3 {
+            return Err(Error::EmptyScene(
+                "nothing was drawn in the top-down view".into(),
+            ));
+        }
+        let img = RgbImage::from_fn(vw, vh, |x, y| {
+            image::Rgb(col[y as usize * vwu + x as usize])
+        });
+        let dimg = DepthImage::from_metres(vw, vh, zbuf)?;
+        let (img, _) = crate::holes::fill_colour_holes(&img, &dimg)?;
+        let mask = Mask::new(vw, vh, inws)?;
+        let vframe = RgbdFrame::new(img, dimg, kv)?
+            .with_workspace(Workspace::Mask(mask))?
+            .with_background(Background::Constant(distance as f32))?;
+        Ok(TopDownView {
+            frame: vframe,
+            to_camera,
+            tilt_deg: plane_tilt_deg(plane),
+            distance_m: distance,
+            valid_fraction: valid as f64 / (vwu * vhu) as f64,
+        })
+    }
+
+    /// The virtual frame (plan on this).
+    pub fn frame(&self) -> &RgbdFrame {
+        &self.frame
+    }
+
+    /// Pose of the virtual camera in the real camera frame.
+    pub fn virtual_to_camera(&self) -> &Isometry3<f64> {
+        &self.to_camera
+    }
+
+    /// Approach direction of a grasp planned in the view, real camera frame (−support normal).
+    pub fn approach_camera(&self) -> Vector3<f64> {
+        self.to_camera.rotation * Vector3::z()
+    }
+
+    /// What the view is, for traces and JSON.
+    pub fn info(&self) -> TopDownInfo {
+        let k = self.frame.intrinsics();
+        TopDownInfo {
+            tilt_deg: self.tilt_deg,
+            distance_m: self.distance_m,
+            width: self.frame.width(),
+            height: self.frame.height(),
+            intrinsics: [k.fx, k.fy, k.cx, k.cy],
+            virtual_to_camera: rows(&self.to_camera),
+            valid_fraction: self.valid_fraction,
+        }
+    }
+
+    /// A point of the view (pixel and virtual camera-z) in the real camera frame.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a non-finite point or depth ≤ 0.
+    pub fn point_to_camera(&self, p: Pixel, depth_m: f64) -> Result<Point3<f64>> {
+        let q = self.frame.intrinsics().deproject(p.u, p.v, depth_m)?;
+        Ok(self.to_camera * q)
+    }
+
+    /// A grasp planned on the view, expressed for the real camera: the candidate with its
+    /// centre, depth, point, angle, opening and plate width re-projected into the real image
+    /// `real` (the frame the view was rendered from), and its 3D pose (approach along −normal,
+    /// yaw about the normal).
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a non-finite candidate or one behind the real
+    /// camera; `real`'s own validation errors.
+    pub fn map_grasp(
+        &self,
+        c: &GraspCandidate,
+        real: &CameraIntrinsics,
+    ) -> Result<(GraspCandidate, TopDownGrasp)> {
+        real.validate()?;
+        if !c.angle_rad.is_finite() || !c.opening_m.is_finite() {
+            return Err(Error::InvalidParameter("non-finite grasp candidate".into()));
+        }
+        let p = self.point_to_camera(c.center, c.depth_m)?;
+        let (s, co) = c.angle_rad.sin_cos();
+        let axis = (self.to_camera.rotation * Vector3::new(co, s, 0.0)).normalize();
+        let approach = self.approach_camera();
+        let centre = real.project(&p)?;
+        let half = 0.5 * c.opening_m.max(1e-3);
+        let a = real.project(&(p - axis * half))?;
+        let b = real.project(&(p + axis * half))?;
+        let mut out = c.clone();
+        out.center = centre;
+        out.depth_m = p.z;
+        out.point_camera_m = p;
+        out.angle_rad = (b.v - a.v).atan2(b.u - a.u);
+        let opening_px = a.distance(&b);
+        if c.opening_px > 0.0 {
+            out.width_px = c.width_px * opening_px / c.opening_px;
+        }
+        out.opening_px = opening_px;
+        let y = approach.cross(&axis);
+        let pose = [
+            [axis.x, y.x, approach.x, p.x],
+            [axis.y, y.y, approach.y, p.y],
+            [axis.z, y.z, approach.z, p.z],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        Ok((
+            out,
+            TopDownGrasp {
+                point_camera_m: p,
+                approach_camera: approach,
+                closing_axis_camera: axis,
+                pose_camera: pose,
+            },
+        ))
+    }
+
+    /// A push planned on the view, expressed for the real camera: pixels re-projected into the
+    /// real image, camera points in the real camera frame (the picture-only distance map, which
+    /// is in view pixels, is dropped).
+    ///
+    /// Errors: as [`TopDownView::map_grasp`].
+    pub fn map_push(&self, p: &PushPlan, real: &CameraIntrinsics) -> Result<PushPlan> {
+        real.validate()?;
+        let s = self.to_camera * p.start_camera_m;
+        let e = self.to_camera * p.end_camera_m;
+        // The pixels without a camera point: on the support (virtual depth = distance).
+        let on_support = |q: Pixel| -> Result<Pixel> {
+            real.project(&self.point_to_camera(q, self.distance_m)?)
+        };
+        let mut out = p.clone();
+        out.start = real.project(&s)?;
+        out.end = real.project(&e)?;
+        out.from = on_support(p.from)?;
+        out.freest = on_support(p.freest)?;
+        out.start_camera_m = s;
+        out.end_camera_m = e;
+        out.distance_map = None;
+        Ok(out)
+    }
+}
+
+/// Rasterises one triangle (virtual pixel coordinates and camera-z per vertex) with a z-buffer.
+fn raster(
+    v: [(f64, f64, f64); 3],
+    c: [[u8; 3]; 3],
+    ws: bool,
+    (w, h): (usize, usize),
+    zbuf: &mut [f32],
+    col: &mut [[u8; 3]],
+    inws: &mut [bool],
+) {
+    let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[2].0 - v[0].0) * (v[1].1 - v[0].1);
+    if area.abs() < 1e-12 {
+        return;
+    }
+    let lo_x = v
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::MAX, f64::min)
+        .ceil()
+        .max(0.0);
+    let hi_x = v
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::MIN, f64::max)
+        .floor()
+        .min((w - 1) as f64);
+    let lo_y = v
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::MAX, f64::min)
+        .ceil()
+        .max(0.0);
+    let hi_y = v
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::MIN, f64::max)
+        .floor()
+        .min((h - 1) as f64);
+    if lo_x > hi_x || lo_y > hi_y {
+        return;
+    }
+    let eps = -1e-9;
+    for y in lo_y as usize..=hi_y as usize {
+        for x in lo_x as usize..=hi_x as usize {
+            let (px, py) = (x as f64, y as f64);
+            let w0 = ((v[1].0 - px) * (v[2].1 - py) - (v[2].0 - px) * (v[1].1 - py)) / area;
+            let w1 = ((v[2].0 - px) * (v[0].1 - py) - (v[0].0 - px) * (v[2].1 - py)) / area;
+            let w2 = 1.0 - w0 - w1;
+            if w0 < eps || w1 < eps || w2 < eps {
+                continue;
+            }
+            let z = (w0 * v[0].2 + w1 * v[1].2 + w2 * v[2].2) as f32;
+            let i = y * w + x;
+            if zbuf[i].is_nan() || z < zbuf[i] {
+                zbuf[i] = z;
+                col[i] = std::array::from_fn(|ch| {
+                    (w0 * f64::from(c[0][ch]) + w1 * f64::from(c[1][ch]) + w2 * f64::from(c[2][ch]))
+                        .round()
+                        .clamp(0.0, 255.0) as u8
+                });
+                inws[i] = ws;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera 0.8 m from a table tilted `tilt` degrees about the camera x axis, with a
+    /// 6 × 6 × 4 cm box on it at the table point hit by the optical axis.
+    fn tilted_scene(tilt_deg: f64) -> (RgbdFrame, Plane) {
+        let (w, h) = (160u32, 120u32);
+        let k = CameraIntrinsics::new(150.0, 150.0, 79.5, 59.5, w, h).unwrap();
+        let t = tilt_deg.to_radians();
+        // Normal toward the camera; the optical axis meets the table at z = 0.8.
+        let n = Vector3::new(0.0, t.sin(), -t.cos());
+        let hit = Point3::new(0.0, 0.0, 0.8);
+        let offset = n.dot(&hit.coords);
+        // In-plane axes of the table.
+        let ax = Vector3::x();
+        let ay = n.cross(&ax);
+        let mut depth = vec![f32::NAN; (w * h) as usize];
+        let mut rgb = RgbImage::new(w, h);
+        for v in 0..h {
+            for u in 0..w {
+                let ray = Vector3::new(
+                    (f64::from(u) - k.cx) / k.fx,
+                    (f64::from(v) - k.cy) / k.fy,
+                    1.0,
+                );
+                // Table.
+                let mut best = offset / n.dot(&ray);
+                let mut colour = [90u8, 90, 90];
+                // Box top (plane n·p = offset + 0.04 within the square) — the sides are
+                // ignored; enough for the tests.
+                let tt = (offset + 0.04) / n.dot(&ray);
+                let q = ray * tt - hit.coords;
+                if q.dot(&ax).abs() < 0.03 && q.dot(&ay).abs() < 0.03 && tt < best {
+                    best = tt;
+                    colour = [200, 40, 40];
+                }
+                if best > 0.0 {
+                    depth[(v * w + u) as usize] = best as f32;
+                    rgb.put_pixel(u, v, image::Rgb(colour));
+                }
+            }
+        }
+        let frame = RgbdFrame::new(rgb, DepthImage::from_metres(w, h, depth).unwrap(), k).unwrap();
+        let plane = Plane {
+            normal: n,
+            offset,
+            inlier_fraction: 1.0,
+        };
+        (frame, plane)
+    }
+
+    #[test]
+    fn the_view_looks_along_the_normal_and_keeps_heights() {
+        let (frame, plane) = tilted_scene(50.0);
+        let view = TopDownView::render(&frame, &plane, &TopDownParams::default()).unwrap();
+        let a = view.approach_camera();
+        assert!((a + plane.normal).norm() < 1e-9, "{a:?}");
+        let vf = view.frame();
+        let sup = vf.support().unwrap();
+        // The box top is 4 cm above the support in the view, wherever it is drawn.
+        let d = vf.depth().data();
+        let (mut top, mut table) = (0usize, 0usize);
+        for (i, &z) in d.iter().enumerate() {
+            if z.is_nan() {
+                continue;
+            }
+            let ht = sup.depth()[i] - z;
+            if (ht - 0.04).abs() < 2e-3 {
+                top += 1;
+                assert_eq!(vf.rgb().as_raw()[3 * i], 200);
+            } else {
+                assert!(ht.abs() < 2e-3, "height {ht}");
+                table += 1;
+            }
+        }
+        assert!(top > 50 && table > 1000, "top {top} table {table}");
+        // The box top is square in the view (it is foreshortened in the real image).
+        let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0, u32::MAX, 0);
+        for (i, &z) in d.iter().enumerate() {
+            if !z.is_nan() && sup.depth()[i] - z > 0.03 {
+                let (u, v) = (i as u32 % vf.width(), i as u32 / vf.width());
+                (u0, u1, v0, v1) = (u0.min(u), u1.max(u), v0.min(v), v1.max(v));
+            }
+        }
+        let (bw, bh) = (f64::from(u1 - u0 + 1), f64::from(v1 - v0 + 1));
+        // The real image's box top, for comparison (foreshortened along v by the tilt).
+        let rgb = frame.rgb();
+        let (mut r0, mut r1, mut s0, mut s1) = (u32::MAX, 0, u32::MAX, 0);
+        for (u, v, p) in rgb.enumerate_pixels() {
+            if p.0[0] == 200 {
+                (r0, r1, s0, s1) = (r0.min(u), r1.max(u), s0.min(v), s1.max(v));
+            }
+        }
+        let real_aspect = f64::from(s1 - s0 + 1) / f64::from(r1 - r0 + 1);
+        // One pixel of discretisation at the silhouette edge (dropped triangles) on ≈ 10 px.
+        assert!((bh / bw - 1.0).abs() < 0.25, "{bw} x {bh}");
+        assert!(
+            real_aspect < 0.75 && bh / bw > real_aspect + 0.05,
+            "{real_aspect}"
+        );
+    }
+
+    #[test]
+    fn occluded_table_is_missing_not_free() {
+        let (frame, plane) = tilted_scene(55.0);
+        let view = TopDownView::render(&frame, &plane, &TopDownParams::default()).unwrap();
+        let vf = view.frame();
+        // Behind the box (seen from the camera) the table is hidden: there must be missing
+        // depth in the view next to the box top, inside the bounds of the drawn table.
+        let d = vf.depth().data();
+        let missing_inside = (0..d.len())
+            .filter(|&i| {
+                let (u, v) = (i as u32 % vf.width(), i as u32 / vf.width());
+                d[i].is_nan() && u > 5 && v > 5 && u + 5 < vf.width() && v + 5 < vf.height()
+            })
+            .count();
+        assert!(missing_inside > 20, "{missing_inside}");
+        assert!(view.info().valid_fraction < 1.0);
+    }
+
+    #[test]
+    fn grasps_map_back_onto_the_real_point_and_axis() {
+        let (frame, plane) = tilted_scene(60.0);
+        let view = TopDownView::render(&frame, &plane, &TopDownParams::default()).unwrap();
+        let vf = view.frame();
+        // The box top centre in the view.
+        let sup = vf.support().unwrap();
+        let d = vf.depth().data();
+        let (mut su, mut sv, mut n) = (0.0, 0.0, 0.0);
+        for (i, &z) in d.iter().enumerate() {
+            if !z.is_nan() && sup.depth()[i] - z > 0.03 {
+                su += f64::from(i as u32 % vf.width());
+                sv += f64::from(i as u32 / vf.width());
+                n += 1.0;
+            }
+        }
+        let c = Pixel::new(su / n, sv / n);
+        let z = f64::from(vf.depth().at(c.u.round() as u32, c.v.round() as u32));
+        let cand = GraspCandidate {
+            center: c,
+            angle_rad: 0.3,
+            opening_px: 40.0,
+            opening_m: 0.08,
+            width_px: 10.0,
+            depth_m: z,
+            gdi: 100.0,
+            gdi_plus: 50.0,
+            score: 150.0,
+            point_camera_m: vf.intrinsics().deproject(c.u, c.v, z).unwrap(),
+            cluster: 0,
+        };
+        let (real, pose) = view.map_grasp(&cand, frame.intrinsics()).unwrap();
+        // Back on the box top centre (4 cm above the table, on the optical axis).
+        let ht = plane.signed_distance(&real.point_camera_m);
+        assert!((ht - 0.04).abs() < 3e-3, "height {ht}");
+        assert!(
+            real.point_camera_m.x.abs() < 5e-3,
+            "{:?}",
+            real.point_camera_m
+        );
+        assert!((real.center.u - 79.5).abs() < 2.0, "{:?}", real.center);
+        // The real pixel sees the grasp point.
+        let zr = frame
+            .depth()
+            .at(real.center.u.round() as u32, real.center.v.round() as u32);
+        assert!((f64::from(zr) - real.depth_m).abs() < 5e-3);
+        // Approach along −normal, closing axis in the support plane.
+        assert!((pose.approach_camera + plane.normal).norm() < 1e-9);
+        assert!(pose.closing_axis_camera.dot(&plane.normal).abs() < 1e-9);
+        assert!((pose.closing_axis_camera.norm() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error() {
+        let (frame, plane) = tilted_scene(45.0);
+        let mut p = plane;
+        p.normal = Vector3::new(f64::NAN, 0.0, -1.0);
+        assert!(matches!(
+            TopDownView::render(&frame, &p, &TopDownParams::default()),
+            Err(Error::InvalidParameter(_))
+        ));
+        let mut p = plane;
+        p.offset = 0.5;
+        assert!(TopDownView::render(&frame, &p, &TopDownParams::default()).is_err());
+        let params = TopDownParams {
+            max_side: 10,
+            ..Default::default()
+        };
+        assert!(TopDownView::render(&frame, &plane, &params).is_err());
+        // Everything far above the band: nothing to draw.
+        let params = TopDownParams {
+            min_height_m: 1.0,
+            max_height_m: 2.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            TopDownView::render(&frame, &plane, &params),
+            Err(Error::EmptyScene(_))
+        ));
+    }
+}
