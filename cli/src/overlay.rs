@@ -20,6 +20,8 @@ pub const PUSH: Rgb<u8> = Rgb([255, 40, 200]);
 pub const WORKSPACE: Rgb<u8> = Rgb([255, 150, 40]);
 /// Colour of the detected bin walls (the walled edges of the floor outline).
 pub const WALL: Rgb<u8> = Rgb([255, 60, 40]);
+/// Border of the virtual top-down view (tilted cameras).
+pub const TOPDOWN: Rgb<u8> = Rgb([80, 220, 255]);
 /// Colour of the freest point.
 pub const FREEST: Rgb<u8> = Rgb([255, 235, 0]);
 
@@ -208,7 +210,9 @@ pub fn render(
     trace: &DecisionTrace,
     top: usize,
 ) -> RgbImage {
-    let mut img = background(frame.rgb(), trace.clutter_map.as_deref());
+    // On a top-down view the clutter map is the view's (another image): not blended.
+    let same_size = |m: &&ClutterMap| m.width() == frame.width() && m.height() == frame.height();
+    let mut img = background(frame.rgb(), trace.clutter_map.as_deref().filter(same_size));
     // Line widths scale with the image (1-2 px at 640x480, more on large frames).
     let s = (frame.width().max(frame.height()) as f64 / 640.0).max(0.75);
     if let Some(Workspace::Rect(r)) = frame.workspace() {
@@ -238,6 +242,14 @@ pub fn render(
                 let (a, b) = (d.floor_hull[i], d.floor_hull[(i + 1) % n]);
                 thick_line(&mut img, (a[0], a[1]), (b[0], b[1]), 2.0 * s, WALL);
             }
+        }
+    }
+    if let Some(t) = &trace.topdown {
+        // The virtual top-down view's border at the support (planned on that view).
+        let n = t.outline_px.len();
+        for i in 0..n {
+            let (a, b) = (t.outline_px[i], t.outline_px[(i + 1) % n]);
+            thick_line(&mut img, (a[0], a[1]), (b[0], b[1]), 1.5 * s, TOPDOWN);
         }
     }
     let n_checked = trace.local_clutter.len();

@@ -689,6 +689,12 @@ pub struct PlanDocument {
     /// `model`, the push end, skipped candidates.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robot: Option<dispick::RobotPlan>,
+    /// The virtual top-down view planned on when the camera looks at the support at a slant:
+    /// the virtual camera (tilt, distance, size, intrinsics, pose in the camera frame), the
+    /// chosen grasp's pose (approach along −normal) and the view's outline in the image. Absent
+    /// for top-down cameras (planned along the camera axis).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub topdown: Option<dispick::TopDownTrace>,
 }
 
 /// The document `dispick plan` prints, as a JSON value.
@@ -751,6 +757,7 @@ pub fn plan_struct(
         quality: trace.quality,
         warnings: trace.warnings.clone(),
         robot: trace.robot.clone(),
+        topdown: trace.topdown.clone(),
     }
 }
 

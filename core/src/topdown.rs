@@ -43,6 +43,27 @@ pub struct TopDownParams {
     pub min_height_m: f64,
     /// Points higher than this above the support are not drawn, metres.
     pub max_height_m: f64,
+    /// Distance of the virtual camera from the support, metres (at least the real camera's):
+    /// far, so that the view is close to an orthographic height map (a point 20 cm above the
+    /// support is drawn 7 % off its orthographic place at 3 m, 43 % at 0.66 m); the focal length
+    /// keeps the real pixel size at the support.
+    pub virtual_distance_m: f64,
+    /// Samples of a view pixel within this of its nearest surface are averaged (depth noise
+    /// would otherwise bias the z-buffer's nearest sample upward), metres.
+    pub surface_band_m: f64,
+    /// Radius of the median filter over the view's valid depth (missing depth stays missing),
+    /// pixels; 0 turns it off. Far from an oblique camera one noisy real pixel covers several
+    /// view pixels, and its noise would read as a small object.
+    pub median_radius: u32,
+    /// Raised specks (connected pixels more than 5 mm above the support, the object mask of the
+    /// optimised variants) lower than this and
+    /// smaller than [`TopDownParams::speck_max_area_m2`] are put back on the support, metres:
+    /// far from an oblique camera the depth noise (≈ 1 cm at 1.3 m for a RealSense) forms
+    /// smooth bumps that the view magnifies into "objects" with free space all around. Real
+    /// objects that thin and small are lost with them; 0 turns it off.
+    pub speck_max_height_m: f64,
+    /// See [`TopDownParams::speck_max_height_m`], square metres.
+    pub speck_max_area_m2: f64,
 }
 
 impl Default for TopDownParams {
@@ -54,6 +75,11 @@ impl Default for TopDownParams {
             max_jump_rel: 0.02,
             min_height_m: -0.05,
             max_height_m: 0.6,
+            virtual_distance_m: 3.0,
+            surface_band_m: 0.006,
+            median_radius: 2,
+            speck_max_height_m: 0.012,
+            speck_max_area_m2: 0.0025,
         }
     }
 }
@@ -92,6 +118,15 @@ impl TopDownParams {
                 self.min_height_m, self.max_height_m
             ));
         }
+        if !(self.virtual_distance_m.is_finite()
+            && self.virtual_distance_m > 0.0
+            && self.surface_band_m.is_finite()
+            && self.surface_band_m >= 0.0
+            && self.speck_max_height_m.is_finite()
+            && self.speck_max_area_m2.is_finite())
+        {
+            return bad("virtual_distance_m must be > 0 and surface_band_m ≥ 0".into());
+        }
         Ok(())
     }
 }
@@ -101,7 +136,8 @@ impl TopDownParams {
 pub struct TopDownInfo {
     /// Tilt of the support normal against the real optical axis, degrees.
     pub tilt_deg: f64,
-    /// Distance of the virtual camera from the support (the real camera's), metres.
+    /// Distance of the virtual camera from the support, metres (the depth of the support in the
+    /// view; [`TopDownParams::virtual_distance_m`] or the real camera's, the larger).
     pub distance_m: f64,
     /// Virtual image width, pixels.
     pub width: u32,
@@ -224,6 +260,7 @@ impl TopDownView {
         let xv = xv.normalize();
         let yv = zv.cross(&xv);
         let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[xv, yv, zv]));
+        let distance = distance.max(params.virtual_distance_m);
         let centre = foot + n * distance;
         let to_camera = Isometry3::from_parts(
             Translation3::from(centre),
@@ -274,38 +311,55 @@ impl TopDownView {
                 (p.z > 1e-6).then(|| (kv.fx * p.x / p.z + kv.cx, kv.fy * p.y / p.z + kv.cy, p.z))
             })
         };
-        for v in 0..h.saturating_sub(1) {
-            for u in 0..w.saturating_sub(1) {
-                let ids = [
-                    v * w + u,
-                    v * w + u + 1,
-                    (v + 1) * w + u,
-                    (v + 1) * w + u + 1,
-                ];
-                for tri in [[0usize, 1, 2], [1, 3, 2]] {
-                    let t = tri.map(|j| ids[j]);
-                    let (Some(a), Some(b), Some(c)) = (proj(t[0]), proj(t[1]), proj(t[2])) else {
-                        continue;
-                    };
-                    let zr = t.map(|i| f64::from(depth[i]));
-                    let (lo, hi) = (zr[0].min(zr[1]).min(zr[2]), zr[0].max(zr[1]).max(zr[2]));
-                    if hi - lo > params.max_jump_m + params.max_jump_rel * lo {
-                        continue;
+        let mut sum = vec![0f64; vwu * vhu];
+        let mut cnt = vec![0u32; vwu * vhu];
+        // Pass 0: nearest surface (z-buffer, colour, workspace); pass 1: mean of the samples
+        // within `surface_band_m` of it.
+        for pass in 0..2 {
+            for v in 0..h.saturating_sub(1) {
+                for u in 0..w.saturating_sub(1) {
+                    let ids = [
+                        v * w + u,
+                        v * w + u + 1,
+                        (v + 1) * w + u,
+                        (v + 1) * w + u + 1,
+                    ];
+                    for tri in [[0usize, 1, 2], [1, 3, 2]] {
+                        let t = tri.map(|j| ids[j]);
+                        let (Some(a), Some(b), Some(c)) = (proj(t[0]), proj(t[1]), proj(t[2]))
+                        else {
+                            continue;
+                        };
+                        let zr = t.map(|i| f64::from(depth[i]));
+                        let (lo, hi) = (zr[0].min(zr[1]).min(zr[2]), zr[0].max(zr[1]).max(zr[2]));
+                        if hi - lo > params.max_jump_m + params.max_jump_rel * lo {
+                            continue;
+                        }
+                        let mut tgt = Target {
+                            size: (vwu, vhu),
+                            zbuf: &mut zbuf,
+                            col: &mut col,
+                            inws: &mut inws,
+                            sum: &mut sum,
+                            cnt: &mut cnt,
+                            band: params.surface_band_m,
+                        };
+                        if pass == 0 {
+                            let ws = t
+                                .iter()
+                                .all(|&i| frame.in_workspace((i % w) as u32, (i / w) as u32));
+                            let cs = t.map(|i| rgb.get_pixel((i % w) as u32, (i / w) as u32).0);
+                            raster([a, b, c], Some((cs, ws)), &mut tgt);
+                        } else {
+                            raster([a, b, c], None, &mut tgt);
+                        }
                     }
-                    let ws = t
-                        .iter()
-                        .all(|&i| frame.in_workspace((i % w) as u32, (i / w) as u32));
-                    let cs = t.map(|i| rgb.get_pixel((i % w) as u32, (i / w) as u32).0);
-                    raster(
-                        [a, b, c],
-                        cs,
-                        ws,
-                        (vwu, vhu),
-                        &mut zbuf,
-                        &mut col,
-                        &mut inws,
-                    );
                 }
+            }
+        }
+        for ((z, &s), &c) in zbuf.iter_mut().zip(&sum).zip(&cnt) {
+            if c > 0 {
+                *z = (s / f64::from(c)) as f32;
             }
         }
         let valid = zbuf.iter().filter(|z| !z.is_nan()).count();
@@ -317,6 +371,9 @@ impl TopDownView {
         let img = RgbImage::from_fn(vw, vh, |x, y| {
             image::Rgb(col[y as usize * vwu + x as usize])
         });
+        let mut zbuf = masked_median(&zbuf, vwu, vhu, params.median_radius as usize);
+        let px_area = (distance / f).powi(2);
+        flatten_specks(&mut zbuf, (vwu, vhu), distance as f32, params, px_area);
         let dimg = DepthImage::from_metres(vw, vh, zbuf)?;
         let (img, _) = crate::holes::fill_colour_holes(&img, &dimg)?;
         let mask = Mask::new(vw, vh, inws)?;
@@ -361,6 +418,30 @@ impl TopDownView {
         }
     }
 
+    /// The border of the view's image at the support, projected into the real image `real`
+    /// (a closed polyline of 32 points; points that do not project are left out), for pictures.
+    pub fn outline_in(&self, real: &CameraIntrinsics) -> Vec<Pixel> {
+        let (w, h) = (
+            f64::from(self.frame.width() - 1),
+            f64::from(self.frame.height() - 1),
+        );
+        let corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)];
+        let mut out = Vec::with_capacity(32);
+        for i in 0..4 {
+            let (a, b) = (corners[i], corners[(i + 1) % 4]);
+            for j in 0..8 {
+                let t = f64::from(j) / 8.0;
+                let q = Pixel::new(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                if let Ok(p) = self.point_to_camera(q, self.distance_m)
+                    && let Ok(r) = real.project(&p)
+                {
+                    out.push(r);
+                }
+            }
+        }
+        out
+    }
+
     /// A point of the view (pixel and virtual camera-z) in the real camera frame.
     ///
     /// Errors: [`Error::InvalidParameter`] for a non-finite point or depth ≤ 0.
@@ -370,9 +451,12 @@ impl TopDownView {
     }
 
     /// A grasp planned on the view, expressed for the real camera: the candidate with its
-    /// centre, depth, point, angle, opening and plate width re-projected into the real image
-    /// `real` (the frame the view was rendered from), and its 3D pose (approach along −normal,
-    /// yaw about the normal).
+    /// centre, depth, point, opening and plate width re-projected into the real image `real`
+    /// (the frame the view was rendered from), and its 3D pose (approach along −normal, yaw
+    /// about the normal). `angle_rad` becomes the camera-plane direction that projects onto
+    /// the closing axis along the normal (so an executor that turns the camera-frame angle
+    /// into a yaw about the vertical closes along the right axis); the exact axis is in the
+    /// returned [`TopDownGrasp`].
     ///
     /// Errors: [`Error::InvalidParameter`] for a non-finite candidate or one behind the real
     /// camera; `real`'s own validation errors.
@@ -397,7 +481,21 @@ impl TopDownView {
         out.center = centre;
         out.depth_m = p.z;
         out.point_camera_m = p;
-        out.angle_rad = (b.v - a.v).atan2(b.u - a.u);
+        // The camera-plane direction (cos α, sin α, 0) whose projection onto the support along
+        // the normal is the closing axis: what executors that turn a camera-frame angle into
+        // a world yaw about the vertical (the simulator, dispick-robot's `grasp_pose`) need to
+        // close along `axis`. It is ⊥ b = n × axis; (near-)degenerate when b is the optical
+        // axis, then the image direction of the projected axis is used.
+        let bn = plane_normal_of(&self.to_camera).cross(&axis);
+        out.angle_rad = if bn.x.hypot(bn.y) > 1e-6 * bn.norm() {
+            let mut al = (-bn.x).atan2(bn.y);
+            if al.cos() * axis.x + al.sin() * axis.y < 0.0 {
+                al += std::f64::consts::PI;
+            }
+            wrap_pi(al)
+        } else {
+            (b.v - a.v).atan2(b.u - a.u)
+        };
         let opening_px = a.distance(&b);
         if c.opening_px > 0.0 {
             out.width_px = c.width_px * opening_px / c.opening_px;
@@ -446,16 +544,119 @@ impl TopDownView {
     }
 }
 
-/// Rasterises one triangle (virtual pixel coordinates and camera-z per vertex) with a z-buffer.
-fn raster(
-    v: [(f64, f64, f64); 3],
-    c: [[u8; 3]; 3],
-    ws: bool,
+/// The support normal (toward the camera) of a view, in the real camera frame.
+fn plane_normal_of(to_camera: &Isometry3<f64>) -> Vector3<f64> {
+    -(to_camera.rotation * Vector3::z())
+}
+
+/// `a` wrapped into (−π, π].
+fn wrap_pi(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI { r - t } else { r }
+}
+
+/// Puts raised specks back on the support (see [`TopDownParams::speck_max_height_m`]).
+fn flatten_specks(
+    z: &mut [f32],
     (w, h): (usize, usize),
-    zbuf: &mut [f32],
-    col: &mut [[u8; 3]],
-    inws: &mut [bool],
+    support: f32,
+    p: &TopDownParams,
+    px_area: f64,
 ) {
+    if p.speck_max_height_m <= 0.0 {
+        return;
+    }
+    let raised = |v: f32| !v.is_nan() && support - v > 0.005;
+    let mut seen = vec![false; w * h];
+    let mut comp = Vec::new();
+    let mut stack = Vec::new();
+    for s in 0..w * h {
+        if seen[s] || !raised(z[s]) {
+            continue;
+        }
+        comp.clear();
+        stack.push(s);
+        seen[s] = true;
+        let mut top = 0f32;
+        while let Some(i) = stack.pop() {
+            comp.push(i);
+            top = top.max(support - z[i]);
+            let (x, y) = (i % w, i / w);
+            let mut visit = |j: usize| {
+                if !seen[j] && raised(z[j]) {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                visit(i - 1);
+            }
+            if x + 1 < w {
+                visit(i + 1);
+            }
+            if y > 0 {
+                visit(i - w);
+            }
+            if y + 1 < h {
+                visit(i + w);
+            }
+        }
+        if f64::from(top) < p.speck_max_height_m
+            && comp.len() as f64 * px_area < p.speck_max_area_m2
+        {
+            for &i in &comp {
+                z[i] = support;
+            }
+        }
+    }
+}
+
+/// Median of the valid values in each `(2r+1)²` window, at valid pixels only (NaN stays NaN).
+fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+    if r == 0 {
+        return z.to_vec();
+    }
+    let mut out = z.to_vec();
+    let mut vals = Vec::with_capacity((2 * r + 1) * (2 * r + 1));
+    for y in 0..h {
+        for x in 0..w {
+            if z[y * w + x].is_nan() {
+                continue;
+            }
+            vals.clear();
+            for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+                for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+                    let v = z[yy * w + xx];
+                    if !v.is_nan() {
+                        vals.push(v);
+                    }
+                }
+            }
+            if let Some(m) = crate::depth::median_in_place(&mut vals) {
+                out[y * w + x] = m;
+            }
+        }
+    }
+    out
+}
+
+/// The buffers [`raster`] draws into.
+struct Target<'a> {
+    size: (usize, usize),
+    zbuf: &'a mut [f32],
+    col: &'a mut [[u8; 3]],
+    inws: &'a mut [bool],
+    sum: &'a mut [f64],
+    cnt: &'a mut [u32],
+    band: f64,
+}
+
+/// Rasterises one triangle (virtual pixel coordinates and camera-z per vertex): with vertex
+/// colours and workspace flag, into the z-buffer (nearest wins); without, adds its camera-z to
+/// the mean of the pixels whose nearest surface it is within `band` of.
+fn raster(v: [(f64, f64, f64); 3], paint: Option<([[u8; 3]; 3], bool)>, t: &mut Target<'_>) {
+    let (w, h) = t.size;
     let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[2].0 - v[0].0) * (v[1].1 - v[0].1);
     if area.abs() < 1e-12 {
         return;
@@ -497,16 +698,28 @@ fn raster(
             if w0 < eps || w1 < eps || w2 < eps {
                 continue;
             }
-            let z = (w0 * v[0].2 + w1 * v[1].2 + w2 * v[2].2) as f32;
+            let z = w0 * v[0].2 + w1 * v[1].2 + w2 * v[2].2;
             let i = y * w + x;
-            if zbuf[i].is_nan() || z < zbuf[i] {
-                zbuf[i] = z;
-                col[i] = std::array::from_fn(|ch| {
-                    (w0 * f64::from(c[0][ch]) + w1 * f64::from(c[1][ch]) + w2 * f64::from(c[2][ch]))
-                        .round()
-                        .clamp(0.0, 255.0) as u8
-                });
-                inws[i] = ws;
+            match paint {
+                Some((c, ws)) => {
+                    if t.zbuf[i].is_nan() || (z as f32) < t.zbuf[i] {
+                        t.zbuf[i] = z as f32;
+                        t.col[i] = std::array::from_fn(|ch| {
+                            (w0 * f64::from(c[0][ch])
+                                + w1 * f64::from(c[1][ch])
+                                + w2 * f64::from(c[2][ch]))
+                            .round()
+                            .clamp(0.0, 255.0) as u8
+                        });
+                        t.inws[i] = ws;
+                    }
+                }
+                None => {
+                    if z <= f64::from(t.zbuf[i]) + t.band {
+                        t.sum[i] += z;
+                        t.cnt[i] += 1;
+                    }
+                }
             }
         }
     }
@@ -631,6 +844,10 @@ mod tests {
             .count();
         assert!(missing_inside > 20, "{missing_inside}");
         assert!(view.info().valid_fraction < 1.0);
+        // The view's border lands around the real image's table.
+        let outline = view.outline_in(frame.intrinsics());
+        assert_eq!(outline.len(), 32);
+        assert!(outline.iter().all(|p| p.is_finite()));
     }
 
     #[test]
@@ -683,6 +900,10 @@ mod tests {
         assert!((pose.approach_camera + plane.normal).norm() < 1e-9);
         assert!(pose.closing_axis_camera.dot(&plane.normal).abs() < 1e-9);
         assert!((pose.closing_axis_camera.norm() - 1.0).abs() < 1e-9);
+        // The camera-plane direction of angle_rad projects onto the closing axis.
+        let v = Vector3::new(real.angle_rad.cos(), real.angle_rad.sin(), 0.0);
+        let proj = (v - plane.normal * v.dot(&plane.normal)).normalize();
+        assert!(proj.dot(&pose.closing_axis_camera) > 1.0 - 1e-9, "{proj:?}");
     }
 
     #[test]

@@ -4,7 +4,8 @@ use crate::policy::{Choice, PolicyParams, Reason, RuleInput, choose_with};
 use dispick_core::{
     ClutterMap, ClutterModel, Decision, DetectedWorkspace, Error, FrameQuality, GraspCandidate,
     GraspPlanner, ObjectCountEstimator, Outcome, Pixel, PlanContext, PlausibilityParams, Policy,
-    PushPlanner, Result, RgbdFrame, SceneObservation, Warning, WorkspaceDetectParams,
+    PushPlanner, Result, RgbdFrame, SceneObservation, TopDownGrasp, TopDownInfo, TopDownParams,
+    TopDownView, Warning, WorkspaceDetectParams,
 };
 use serde::Serialize;
 use std::sync::Arc;
@@ -62,9 +63,25 @@ pub struct DecisionTrace {
     /// The robot side of the decision: base-frame TCP pose, joints, reachability, motion time
     /// (`None` without a [`crate::RobotCell`]).
     pub robot: Option<crate::robot::RobotPlan>,
-    /// The clutter map (for overlays).
+    /// The virtual top-down view the decision was planned on when the camera looks at the
+    /// support at a slant (`None`: planned along the camera axis). Candidates, decision and
+    /// robot step are then already mapped back to the real camera.
+    pub topdown: Option<TopDownTrace>,
+    /// The clutter map (for overlays; on a top-down view it is the view's map).
     #[serde(skip)]
     pub clutter_map: Option<Arc<ClutterMap>>,
+}
+
+/// How a decision used a virtual top-down view ([`dispick_core::TopDownView`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct TopDownTrace {
+    /// The virtual camera.
+    pub view: TopDownInfo,
+    /// The chosen grasp's 3D pose in the real camera frame (approach along −normal, yaw about
+    /// the normal); `None` unless the decision is a grasp.
+    pub grasp: Option<TopDownGrasp>,
+    /// The view's border at the support in the real image, pixels (for pictures).
+    pub outline_px: Vec<[f64; 2]>,
 }
 
 /// Which of the paper's variants (Table I) a [`Picker`] is.
@@ -140,6 +157,7 @@ pub struct Picker {
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
     fill_holes: bool,
+    topdown: Option<TopDownParams>,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -189,6 +207,7 @@ pub struct PickerBuilder {
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
     fill_holes: bool,
+    topdown: Option<TopDownParams>,
     seed: u64,
 }
 
@@ -258,6 +277,15 @@ impl PickerBuilder {
         self
     }
 
+    /// Plan on a virtual top-down view along the support normal when the support plane is
+    /// tilted more than `min_tilt_deg` against the optical axis ([`TopDownView`]); default on
+    /// with [`TopDownParams::default`] (30°), `None` always plans along the camera axis. Needs
+    /// a plane background (the default).
+    pub fn topdown_view(mut self, params: Option<TopDownParams>) -> Self {
+        self.topdown = params;
+        self
+    }
+
     /// Base seed of every random choice.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -268,6 +296,9 @@ impl PickerBuilder {
     pub fn build(self) -> Result<Picker> {
         self.params.validate().map_err(Error::InvalidParameter)?;
         if let Some(p) = &self.auto_workspace {
+            p.validate()?;
+        }
+        if let Some(p) = &self.topdown {
             p.validate()?;
         }
         let clutter = match self.clutter {
@@ -297,6 +328,7 @@ impl PickerBuilder {
             plausibility: self.plausibility,
             robot: self.robot,
             fill_holes: self.fill_holes,
+            topdown: self.topdown,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -347,6 +379,7 @@ impl Picker {
             plausibility: Some(PlausibilityParams::default()),
             robot: None,
             fill_holes: false,
+            topdown: Some(TopDownParams::default()),
             seed: 0,
         }
     }
@@ -461,6 +494,12 @@ impl Picker {
         self.fill_holes = on;
     }
 
+    /// Turns the top-down view for tilted cameras on or off (see
+    /// [`PickerBuilder::topdown_view`]).
+    pub fn set_topdown_view(&mut self, params: Option<TopDownParams>) {
+        self.topdown = params;
+    }
+
     /// Turns workspace detection on or off (see [`PickerBuilder::auto_workspace`]).
     pub fn set_auto_workspace(&mut self, params: Option<WorkspaceDetectParams>) {
         self.auto_workspace = params;
@@ -505,6 +544,18 @@ impl Picker {
             },
             _ => frame,
         };
+        // A camera looking at the support at a slant: plan on the view along the normal.
+        let view = match &self.topdown {
+            Some(p) => topdown_view(
+                frame,
+                p,
+                quality.and_then(|q| q.plane_tilt_deg),
+                &mut warnings,
+            )?,
+            None => None,
+        };
+        let real_frame = frame;
+        let frame = view.as_ref().map_or(frame, |v| v.frame());
         timing.workspace_ms = ms(t0);
 
         let needs_clutter = self.compute_clutter || self.params.disperse;
@@ -599,6 +650,34 @@ impl Picker {
                 }
             }
         };
+        // Back to the real camera: candidates, decision, and the grasp's 3D pose.
+        let topdown = match &view {
+            Some(v) => {
+                let k = real_frame.intrinsics();
+                for c in candidates.iter_mut() {
+                    *c = v.map_grasp(c, k)?.0;
+                }
+                let grasp = match &mut decision {
+                    Decision::Grasp(c) => {
+                        let (m, pose) = v.map_grasp(c, k)?;
+                        *c = m;
+                        Some(pose)
+                    }
+                    Decision::Push(p) => {
+                        *p = v.map_push(p, k)?;
+                        None
+                    }
+                    Decision::Done => None,
+                };
+                Some(TopDownTrace {
+                    view: v.info(),
+                    grasp,
+                    outline_px: v.outline_in(k).iter().map(|p| [p.u, p.v]).collect(),
+                })
+            }
+            None => None,
+        };
+        let frame = real_frame;
         let robot = match &self.robot {
             Some(cell) => {
                 let (plan, swap) =
@@ -629,6 +708,7 @@ impl Picker {
             quality,
             warnings,
             robot,
+            topdown,
             clutter_map,
         };
         Ok((decision, trace))
@@ -666,6 +746,45 @@ impl Picker {
             }
         }
         Ok(best.1)
+    }
+}
+
+/// The top-down view of `frame` when its support plane is tilted more than
+/// `p.min_tilt_deg` against the optical axis; `None` for top-down cameras, non-plane
+/// backgrounds, or (with a warning) when the view cannot be rendered. The tilt is the
+/// plausibility check's (`quality_tilt`, the whole frame's plane, so the view is used exactly
+/// when `tilted_camera` is warned) when it ran, else that of `frame`'s own support plane; the
+/// view is rendered along `frame`'s support plane (the one the planners use).
+fn topdown_view(
+    frame: &RgbdFrame,
+    p: &TopDownParams,
+    quality_tilt: Option<f64>,
+    warnings: &mut Vec<Warning>,
+) -> Result<Option<TopDownView>> {
+    let Some(plane) = frame.support()?.plane().copied() else {
+        return Ok(None);
+    };
+    let tilt = quality_tilt.unwrap_or_else(|| dispick_core::plane_tilt_deg(&plane));
+    if tilt <= p.min_tilt_deg {
+        return Ok(None);
+    }
+    match TopDownView::render(frame, &plane, p) {
+        Ok(v) => {
+            for w in warnings.iter_mut().filter(|w| w.code == "tilted_camera") {
+                w.message = format!(
+                    "the support is tilted {tilt:.0} degrees against the optical axis: planned \
+                     on a top-down view along the support normal"
+                );
+            }
+            Ok(Some(v))
+        }
+        Err(e) => {
+            warnings.push(Warning::new(
+                "topdown_failed",
+                format!("no top-down view ({e}); planning along the camera axis"),
+            ));
+            Ok(None)
+        }
     }
 }
 
