@@ -270,7 +270,7 @@ impl TopDownView {
         // Pixel size at the support = the real pixel size at the workspace's mean depth.
         let mut f = distance * k.mean_focal() / z_mean;
         let vpts: Vec<Option<Point3<f64>>> =
-            pts.iter().map(|p| p.map(|p| to_virtual * p)).collect();
+            pts.into_iter().map(|p| p.map(|p| to_virtual * p)).collect();
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for (i, p) in vpts.iter().enumerate() {
             if let Some(p) = p
