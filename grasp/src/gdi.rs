@@ -423,32 +423,30 @@ pub(crate) fn score_fitted(
     })
 }
 
-/// Deepest dip of the surface between two higher points within rows `lo..=hi` (m).
+/// Deepest dip of the surface between two higher points within rows `lo..=hi` (m). Left of
+/// the run's highest row a dip is measured against the highest row before it, right of it
+/// against the highest row after it; no allocation. Rows without depth are skipped.
 fn valley(row_top: &[f32], lo: usize, hi: usize) -> f64 {
     let r = &row_top[lo..=hi];
-    let n = r.len();
-    // Highest surface (smallest depth) up to each row from the left, and from the right.
-    let mut left = vec![f32::INFINITY; n];
-    let mut right = vec![f32::INFINITY; n];
+    let Some(g) = r
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.is_finite())
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+    else {
+        return 0.0;
+    };
+    let mut v = 0.0f64;
     let mut best = f32::INFINITY;
-    for i in 0..n {
-        if r[i].is_finite() {
-            best = best.min(r[i]);
-        }
-        left[i] = best;
+    for &d in r[..g].iter().filter(|d| d.is_finite()) {
+        best = best.min(d);
+        v = v.max((d - best) as f64);
     }
     best = f32::INFINITY;
-    for i in (0..n).rev() {
-        if r[i].is_finite() {
-            best = best.min(r[i]);
-        }
-        right[i] = best;
-    }
-    let mut v = 0.0f64;
-    for i in 0..n {
-        if r[i].is_finite() && left[i].is_finite() && right[i].is_finite() {
-            v = v.max((r[i] - left[i].max(right[i])) as f64);
-        }
+    for &d in r[g + 1..].iter().rev().filter(|d| d.is_finite()) {
+        best = best.min(d);
+        v = v.max((d - best) as f64);
     }
     v
 }
@@ -620,6 +618,46 @@ mod tests {
             )
             .is_none()
         );
+    }
+
+    #[test]
+    fn valley_matches_the_two_sided_definition() {
+        // Brute force: at every row, the dip below the lower of the highest rows on each side.
+        fn brute(r: &[f32]) -> f64 {
+            let mut v = 0.0f64;
+            for i in 0..r.len() {
+                if !r[i].is_finite() {
+                    continue;
+                }
+                let l = r[..=i]
+                    .iter()
+                    .filter(|d| d.is_finite())
+                    .fold(f32::INFINITY, |a, &b| a.min(b));
+                let rt = r[i..]
+                    .iter()
+                    .filter(|d| d.is_finite())
+                    .fold(f32::INFINITY, |a, &b| a.min(b));
+                v = v.max((r[i] - l.max(rt)) as f64);
+            }
+            v
+        }
+        let n = f32::NAN;
+        for r in [
+            vec![0.5, 0.5, 0.5],
+            vec![0.50, 0.52, 0.55, 0.52, 0.51],
+            vec![0.55, 0.50, 0.53, 0.56, 0.52, 0.54],
+            vec![n, 0.5, n, 0.53, 0.51, n],
+            vec![n, n],
+            vec![0.6, 0.5, 0.6],
+        ] {
+            let got = valley(&r, 0, r.len() - 1);
+            assert!(
+                (got - brute(&r)).abs() < 1e-9,
+                "{r:?}: {got} vs {}",
+                brute(&r)
+            );
+        }
+        assert!((valley(&[0.55, 0.50, 0.53, 0.50], 0, 3) - 0.03).abs() < 1e-6);
     }
 
     #[test]
