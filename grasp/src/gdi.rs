@@ -318,12 +318,13 @@ pub(crate) fn score_fitted(
     s.row_top.clear();
     s.row_top.resize(len, f32::INFINITY);
     let origin = (-(g.half_len as f64), -(g.half_wid as f64));
-    let plate_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
-    let plate_hi = (g.half_wid as f64 + g.plate_half_px).round() as usize;
+    // The plate's columns: the span test and the surface profile read these.
+    let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
+    let j_hi = ((g.half_wid as f64 + g.plate_half_px).round() as usize).min(wid - 1);
     for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
         s.free[i * wid + j] = (d > z_tip) as u8;
         s.palm[i * wid + j] = (d < z_palm) as u8;
-        if (plate_lo..=plate_hi).contains(&j) && d < s.row_top[i] {
+        if (j_lo..=j_hi).contains(&j) && d < s.row_top[i] {
             s.row_top[i] = d;
         }
     });
@@ -337,8 +338,6 @@ pub(crate) fn score_fitted(
 
     // The object's run along the axis: rows where anything across the plate width is above
     // fingertip level, grown from the centre row.
-    let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
-    let j_hi = ((g.half_wid as f64 + g.plate_half_px).round() as usize).min(wid - 1);
     let blocked = |i: usize| grid[i * wid + j_lo..=i * wid + j_hi].contains(&0);
     let ic = g.half_len;
     if !blocked(ic) {

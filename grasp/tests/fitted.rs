@@ -166,6 +166,17 @@ fn bad_fitted_parameters_are_rejected() {
     }
 }
 
+/// A fitted-screen planner with `screen` looking for two objects.
+fn two_objects(screen: FittedScreen) -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(screen),
+        hct_m: 0.005,
+        k_policy: KPolicy::Fixed(2),
+        ..GdiParams::default()
+    })
+    .unwrap()
+}
+
 /// A gable ridge (45° faces, 5 cm tall, along v) left of centre and a flat 4 cm wide, 3 cm tall
 /// bar right of it.
 fn ridge_and_bar() -> RgbdFrame {
@@ -194,16 +205,10 @@ fn ridge_and_bar() -> RgbdFrame {
 fn plates_on_a_wedge_rank_after_plates_on_steep_sides() {
     let f = ridge_and_bar();
     let planner = |min_wall_slope: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                min_wall_slope,
-                ..FittedScreen::default()
-            }),
-            hct_m: 0.005,
-            k_policy: KPolicy::Fixed(2),
-            ..GdiParams::default()
+        two_objects(FittedScreen {
+            min_wall_slope,
+            ..FittedScreen::default()
         })
-        .unwrap()
     };
     let on_ridge = |c: &GraspCandidate| c.center.u < 150.0;
     // Without the test the taller ridge wins (same scores, the shallower centre first) ...
@@ -253,16 +258,10 @@ fn a_dip_inside_the_opening_ranks_after_a_single_surface() {
         &[],
     );
     let planner = |max_valley_m: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                max_valley_m,
-                ..FittedScreen::default()
-            }),
-            hct_m: 0.005,
-            k_policy: KPolicy::Fixed(2),
-            ..GdiParams::default()
+        two_objects(FittedScreen {
+            max_valley_m,
+            ..FittedScreen::default()
         })
-        .unwrap()
     };
     let on_pair = |c: &GraspCandidate| c.center.u < 150.0;
     let off = planner(0.0)
