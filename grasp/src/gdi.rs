@@ -43,6 +43,10 @@ pub(crate) struct RectScore {
     /// Deepest valley of the surface inside the run (m): how far it dips between two higher
     /// points, the lower of the two.
     pub valley_m: f64,
+    /// Share of the plate's columns whose own surface profile across the run dips more than
+    /// the screen's `max_valley_m` (fitted screen; 0 otherwise): a gap or a groove between two
+    /// objects that a few touching columns bridge in the highest-surface profile.
+    pub split_frac: f64,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -57,6 +61,8 @@ pub(crate) struct RectScratch {
     integral: Vec<u32>,
     /// Highest surface (smallest depth) across the plate columns, per row (fitted screen).
     row_top: Vec<f32>,
+    /// Depth of every cell (fitted screen; missing depth and outside the image: NaN).
+    cell_depth: Vec<f32>,
 }
 
 /// Median of the valid depths in the `(2r+1)²` window around (u, v) (r ≤ 8), without allocating.
@@ -167,6 +173,7 @@ pub(crate) fn score_rect(
         opening_m: None,
         wall_slope: f64::INFINITY,
         valley_m: 0.0,
+        split_frac: 0.0,
     })
 }
 
@@ -283,6 +290,9 @@ pub(crate) struct FittedGeometry {
     /// How far along the plates the centre may look for the object's ends, pixels (0: no
     /// centring along the plates).
     pub perp_search_px: usize,
+    /// A plate column whose profile across the run dips more than this splits the run (m;
+    /// 0: not measured).
+    pub split_valley_m: f64,
 }
 
 /// Scores a rectangle with the fitted screen. `z_tip` is the depth (camera-z) the fingertips
@@ -317,6 +327,8 @@ pub(crate) fn score_fitted(
     s.palm.resize(n, 0);
     s.row_top.clear();
     s.row_top.resize(len, f32::INFINITY);
+    s.cell_depth.clear();
+    s.cell_depth.resize(n, f32::NAN);
     let origin = (-(g.half_len as f64), -(g.half_wid as f64));
     // The plate's columns: the span test and the surface profile read these.
     let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
@@ -324,6 +336,7 @@ pub(crate) fn score_fitted(
     for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
         s.free[i * wid + j] = (d > z_tip) as u8;
         s.palm[i * wid + j] = (d < z_palm) as u8;
+        s.cell_depth[i * wid + j] = d;
         if (j_lo..=j_hi).contains(&j) && d < s.row_top[i] {
             s.row_top[i] = d;
         }
@@ -419,6 +432,7 @@ pub(crate) fn score_fitted(
         opening_m: Some(2.0 * half_open * g.m_per_px),
         wall_slope,
         valley_m: valley(&s.row_top, lo, hi),
+        split_frac: split_fraction(&s.cell_depth, wid, (j_lo, j_hi), (lo, hi), g.split_valley_m),
     })
 }
 
@@ -426,28 +440,55 @@ pub(crate) fn score_fitted(
 /// the run's highest row a dip is measured against the highest row before it, right of it
 /// against the highest row after it; no allocation. Rows without depth are skipped.
 fn valley(row_top: &[f32], lo: usize, hi: usize) -> f64 {
-    let r = &row_top[lo..=hi];
-    let Some(g) = r
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.is_finite())
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(i, _)| i)
-    else {
+    valley_of(|i| row_top[i], lo, hi)
+}
+
+/// [`valley`] of the profile `at(i)`, `i` in `lo..=hi` (a column of the cell grid, or the
+/// highest-surface profile).
+#[inline]
+fn valley_of(at: impl Fn(usize) -> f32, lo: usize, hi: usize) -> f64 {
+    let mut g = None;
+    let mut top = f32::INFINITY;
+    for i in lo..=hi {
+        let d = at(i);
+        if d.is_finite() && d < top {
+            top = d;
+            g = Some(i);
+        }
+    }
+    let Some(g) = g else {
         return 0.0;
     };
     let mut v = 0.0f64;
     let mut best = f32::INFINITY;
-    for &d in r[..g].iter().filter(|d| d.is_finite()) {
+    for d in (lo..g).map(&at).filter(|d| d.is_finite()) {
         best = best.min(d);
         v = v.max((d - best) as f64);
     }
     best = f32::INFINITY;
-    for &d in r[g + 1..].iter().rev().filter(|d| d.is_finite()) {
+    for d in (g + 1..=hi).rev().map(&at).filter(|d| d.is_finite()) {
         best = best.min(d);
         v = v.max((d - best) as f64);
     }
     v
+}
+
+/// Share of the columns `j_lo..=j_hi` of the `wid`-wide cell grid whose profile over rows
+/// `lo..=hi` dips more than `limit_m` ([`valley_of`]); 0 when `limit_m` is not positive.
+fn split_fraction(
+    cells: &[f32],
+    wid: usize,
+    (j_lo, j_hi): (usize, usize),
+    (lo, hi): (usize, usize),
+    limit_m: f64,
+) -> f64 {
+    if limit_m <= 0.0 || j_hi < j_lo {
+        return 0.0;
+    }
+    let split = (j_lo..=j_hi)
+        .filter(|&j| valley_of(|i| cells[i * wid + j], lo, hi) > limit_m)
+        .count();
+    split as f64 / (j_hi - j_lo + 1) as f64
 }
 
 /// How far inside each end of the object's run the side's steepness is read (m).

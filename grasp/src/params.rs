@@ -138,6 +138,16 @@ pub struct FittedScreen {
     /// too (m; 0 = off).
     #[serde(default = "default_max_valley")]
     pub max_valley_m: f64,
+    /// Grasps where more than this share of the plate's columns dip deeper than
+    /// `max_valley_m` across the run — a gap or groove between two objects that only a few
+    /// touching columns bridge, so the plates would close on both — rank after every other
+    /// grasp too (1 = off).
+    #[serde(default = "default_max_split_frac")]
+    pub max_split_frac: f64,
+}
+
+fn default_max_split_frac() -> f64 {
+    0.5
 }
 
 fn default_max_valley() -> f64 {
@@ -165,6 +175,7 @@ impl Default for FittedScreen {
             opening_margin_m: 0.01,
             min_wall_slope: default_min_wall_slope(),
             max_valley_m: default_max_valley(),
+            max_split_frac: default_max_split_frac(),
         }
     }
 }
@@ -192,6 +203,13 @@ impl FittedScreen {
                 "screen.min_wall_slope = {} must be finite and in [0, 100]",
                 self.min_wall_slope
             )));
+        }
+        for (n, v) in [("screen.max_split_frac", self.max_split_frac)] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(GraspError::InvalidParameter(format!(
+                    "{n} = {v} must be a fraction in [0, 1]"
+                )));
+            }
         }
         if !(self.max_palm_hit.is_finite() && (0.0..=1.0).contains(&self.max_palm_hit)) {
             return Err(GraspError::InvalidParameter(format!(

@@ -285,6 +285,11 @@ impl GdiPlanner {
                 m_per_px: zc / frame.intrinsics().mean_focal(),
                 max_palm_hit: f.max_palm_hit,
                 perp_search_px: px(f.centre_search_m).round().clamp(0.0, 4096.0) as usize,
+                split_valley_m: if f.max_split_frac < 1.0 {
+                    f.max_valley_m
+                } else {
+                    0.0
+                },
             },
             z_tip as f32,
             z_palm as f32,
@@ -361,8 +366,8 @@ impl GdiPlanner {
         let mut rectangles = 0usize;
         let mut rejected = 0usize;
         s.ranked.clear();
-        let (min_wall_slope, max_valley) = match &p.screen {
-            Screen::Paper => (0.0, f64::INFINITY),
+        let (min_wall_slope, max_valley, max_split) = match &p.screen {
+            Screen::Paper => (0.0, f64::INFINITY, 1.0),
             Screen::Fitted(f) => (
                 f.min_wall_slope,
                 if f.max_valley_m > 0.0 {
@@ -370,6 +375,7 @@ impl GdiPlanner {
                 } else {
                     f64::INFINITY
                 },
+                f.max_split_frac,
             ),
         };
         let kin = frame.intrinsics();
@@ -492,7 +498,9 @@ impl GdiPlanner {
                         cluster: c,
                     },
                     c * angles.len() + ai,
-                    r.wall_slope >= min_wall_slope && r.valley_m <= max_valley,
+                    r.wall_slope >= min_wall_slope
+                        && r.valley_m <= max_valley
+                        && (max_split >= 1.0 || r.split_frac <= max_split),
                 ));
             }
         }

@@ -273,3 +273,53 @@ fn a_dip_inside_the_opening_ranks_after_a_single_surface() {
         .unwrap();
     assert!(!on_pair(&on[0]), "{:?}", on[0].center);
 }
+
+#[test]
+fn a_gap_bridged_by_one_touching_spot_splits_the_run() {
+    // Two 3 cm wide, 4 cm tall bars with a 4 mm table gap between them (narrower than a finger
+    // footprint, so one opening encloses both) that touch over 4 mm at mid-length — inside the
+    // plate width, so the highest-surface profile across the plates shows no dip — left; one
+    // 1.5 cm tall bar right.
+    let f = frame(
+        &[
+            (60, 80, 75, 160, 0.04),
+            (77, 80, 92, 160, 0.04),
+            (75, 119, 77, 121, 0.04),
+            (200, 80, 220, 160, 0.015),
+        ],
+        &[],
+    );
+    let planner = |max_split_frac: f64| {
+        two_objects(FittedScreen {
+            max_split_frac,
+            ..FittedScreen::default()
+        })
+    };
+    let on_pair = |c: &GraspCandidate| c.center.u < 150.0;
+    let off = planner(1.0)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(on_pair(&off[0]), "{:?}", off[0].center);
+    assert!(
+        off[0].opening_m > 0.06,
+        "encloses both: {}",
+        off[0].opening_m
+    );
+    let on = planner(0.5)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(!on_pair(&on[0]), "{:?}", on[0].center);
+    assert!(on.iter().any(on_pair), "ranked last, not dropped");
+    for bad in [-0.1, 1.5, f64::NAN] {
+        assert!(
+            GdiPlanner::new(GdiParams {
+                screen: Screen::Fitted(FittedScreen {
+                    max_split_frac: bad,
+                    ..FittedScreen::default()
+                }),
+                ..GdiParams::default()
+            })
+            .is_err()
+        );
+    }
+}
