@@ -634,7 +634,29 @@ impl Picker {
                     Some(i) => Ok(candidates[i].center),
                     None => self.object_pixel(frame),
                 };
-                let plan = origin.and_then(|o| self.push.plan(frame, o));
+                let mut plan = origin.and_then(|o| self.push.plan(frame, o));
+                let mut from = from;
+                // No room behind the chosen object for the closed fingers: push another of the
+                // top-N cluttered candidates when one has room (a push without room stops on
+                // contact and moves nothing, and the unchanged scene would plan it again).
+                if let (Ok(first), Some(i0)) = (&plan, from)
+                    && !first.safe
+                {
+                    let n = self.params.top_n.min(candidates.len());
+                    if let Some((j, alt)) = (0..n)
+                        .filter(|&j| j != i0)
+                        .filter_map(|j| {
+                            self.push
+                                .plan(frame, candidates[j].center)
+                                .ok()
+                                .map(|q| (j, q))
+                        })
+                        .find(|(_, q)| q.safe)
+                    {
+                        plan = Ok(alt);
+                        from = Some(j);
+                    }
+                }
                 timing.push_ms = ms(t);
                 match plan {
                     Ok(plan) => (Decision::Push(plan), from),

@@ -404,3 +404,52 @@ fn a_grasp_that_just_failed_is_not_repeated_on_the_unchanged_scene() {
     assert_eq!(t.repeats_demoted, 0);
     assert!(matches!(&d, Decision::Grasp(g) if g.center == Pixel::new(30.0, 30.0)));
 }
+
+/// The paper's push planner, with room behind the object only at one origin.
+struct RoomOnlyAt(Pixel);
+
+impl dispick::core::PushPlanner for RoomOnlyAt {
+    fn plan(&self, frame: &RgbdFrame, from: Pixel) -> Result<dispick::core::PushPlan> {
+        let mut plan = dispick::push::FreestPointPush::default().plan(frame, from)?;
+        plan.safe = from == self.0;
+        Ok(plan)
+    }
+}
+
+#[test]
+fn a_push_without_room_behind_the_top_candidate_pushes_another_cluttered_one() {
+    let p = PolicyParams {
+        t_global: 3.0,
+        t_local: 3.0,
+        ..Default::default()
+    };
+    let decide = |room: Pixel| {
+        let mut pk = Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 4.0,
+                hot: None,
+            })
+            .grasp_planner(Fixed(cands()))
+            .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+            .push_planner(RoomOnlyAt(room))
+            .policy(p)
+            .build()
+            .unwrap();
+        pk.decide_traced(&scene(true)).unwrap()
+    };
+    // Room behind the third of the top three: it is pushed, and the trace says so.
+    let (d, t) = decide(cands()[2]);
+    assert_eq!(t.reason, Reason::AllCluttered);
+    assert_eq!(t.chosen, Some(2));
+    assert!(
+        matches!(&d, Decision::Push(q) if q.from == cands()[2] && q.safe),
+        "{d:?}"
+    );
+    // The fourth is outside the top N = 3: the top candidate's push, without room, stays.
+    let (d, t) = decide(cands()[3]);
+    assert_eq!(t.chosen, Some(0));
+    assert!(
+        matches!(&d, Decision::Push(q) if q.from == cands()[0] && !q.safe),
+        "{d:?}"
+    );
+}

@@ -56,6 +56,12 @@ pub struct PushParams {
     pub end_margin_m: f64,
     /// Fingertip height above the support during the push, metres.
     pub push_height_m: f64,
+    /// Half size of the closed fingers' footprint (a square), metres. A gap pixel also needs
+    /// every pixel of that square around it known and lower than the fingertips at push height
+    /// (3 mm margin): the spec's 1-pixel line test alone let the fingers come down on a
+    /// neighbour beside the line or on a lower object behind the target, so the guarded
+    /// descent stopped and the push never ran (docs/EXPERIMENTS.md). 0 = the spec's test only.
+    pub finger_half_m: f64,
     /// Keep the distance map in the plan (for pictures).
     pub keep_distance_map: bool,
 }
@@ -72,6 +78,7 @@ impl Default for PushParams {
             max_length_m: 0.30,
             end_margin_m: 0.0,
             push_height_m: 0.02,
+            finger_half_m: 0.013,
             keep_distance_map: true,
         }
     }
@@ -98,6 +105,7 @@ impl PushParams {
         for (n, x) in [
             ("end_margin_m", self.end_margin_m),
             ("push_height_m", self.push_height_m),
+            ("finger_half_m", self.finger_half_m),
         ] {
             if !x.is_finite() || x < 0.0 {
                 return Err(PushError::InvalidParameter(format!(
@@ -267,6 +275,30 @@ impl PushPlanner for FreestPointPush {
         let mut found: Option<(usize, usize)> = None;
         let (mut deepest_t, mut deepest_z) = (0usize, f64::NEG_INFINITY);
         let mut last_inside = 0usize;
+        // The closed fingers' square around (u, v), across and along the push line: every
+        // pixel known and below the fingertips at push height.
+        let half = to_px(p.finger_half_m).ceil() as i64;
+        let tip_limit = (p.push_height_m - 0.003) as f32;
+        let fingers_fit = |u: f64, v: f64| -> bool {
+            if half <= 0 {
+                return true;
+            }
+            let perp = (-dir.1, dir.0);
+            (-half..=half).all(|a| {
+                (-half..=half).all(|b| {
+                    let (x, y) = (
+                        u + a as f64 * dir.0 + b as f64 * perp.0,
+                        v + a as f64 * dir.1 + b as f64 * perp.1,
+                    );
+                    Pixel::new(x, y)
+                        .to_index(frame.width(), frame.height())
+                        .is_some_and(|(iu, iv)| {
+                            let hh = support.depth_at(iu, iv) - depth.at(iu, iv);
+                            hh < tip_limit
+                        })
+                })
+            })
+        };
         for t in 1..=search {
             let (u, v) = (from.u + dir.0 * t as f64, from.v + dir.1 * t as f64);
             let Some((iu, iv)) = Pixel::new(u, v).to_index(frame.width(), frame.height()) else {
@@ -281,7 +313,7 @@ impl PushPlanner for FreestPointPush {
                 deepest_z = d;
                 deepest_t = t;
             }
-            if d.is_finite() && d >= z_s + p.gap_depth_m {
+            if d.is_finite() && d >= z_s + p.gap_depth_m && fingers_fit(u, v) {
                 let s = *run_start.get_or_insert(t);
                 run_len = t - s + 1;
                 if run_len >= 2 * min_run {

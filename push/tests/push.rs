@@ -232,3 +232,56 @@ proptest! {
         }
     }
 }
+
+/// The start needs room for the closed fingers, not just a gap on the push line: behind the
+/// target a 9 mm slot between two neighbours is deep along the line (the spec's test) but
+/// narrower than the fingers, which would stop on the neighbours.
+#[test]
+fn the_start_has_room_for_the_closed_fingers() {
+    // 1 px = 3 mm. Target u 60..75; neighbours u 30..58 above and below a 3 px slot at v 73..76,
+    // all symmetric about the image's middle row; two bars on the right make the freest
+    // point lie on that row, so the push runs along it.
+    let f = frame_with(&[
+        (80, 0, 200, 40, 0.03),
+        (80, 109, 200, 150, 0.03),
+        (60, 64, 75, 85, 0.06),
+        (30, 49, 58, 73, 0.05),
+        (30, 76, 58, 100, 0.05),
+    ]);
+    let origin = Pixel::new(67.0, 74.5);
+    let line_only = FreestPointPush::new(PushParams {
+        finger_half_m: 0.0,
+        ..Default::default()
+    })
+    .unwrap()
+    .plan(&f, origin)
+    .unwrap();
+    assert!(line_only.freest.u > 75.0, "{:?}", line_only.freest);
+    assert!(
+        line_only.start.u > 30.0 && line_only.start.u < 58.0,
+        "the line test starts in the slot: {:?}",
+        line_only.start
+    );
+    let plan = FreestPointPush::default().plan(&f, origin).unwrap();
+    assert!(plan.safe);
+    assert!(plan.start.u < 30.0 - 4.0, "{:?}", plan.start);
+    // Every pixel of the fingers' square at the start is below push height.
+    let half = (0.013f64 * 200.0 / 0.6).ceil() as i64;
+    for dv in -half..=half {
+        for du in -half..=half {
+            let (u, v) = (
+                (plan.start.u.round() as i64 + du) as u32,
+                (plan.start.v.round() as i64 + dv) as u32,
+            );
+            assert!(f.depth().get(u, v).unwrap() > TABLE - 0.017, "({u}, {v})");
+        }
+    }
+    // A negative finger size is refused.
+    assert!(
+        FreestPointPush::new(PushParams {
+            finger_half_m: -0.01,
+            ..Default::default()
+        })
+        .is_err()
+    );
+}
