@@ -144,6 +144,24 @@ pub struct FittedScreen {
     /// grasp too (1 = off).
     #[serde(default = "default_max_split_frac")]
     pub max_split_frac: f64,
+    /// When no coarse rectangle has both finger footprints free (GDI 100) among the grasps
+    /// that pass the side tests, every cluster is searched again at this many closing angles
+    /// over 180°, around its centre and four centres `refine_offset_m` away (0 = off): thin
+    /// or branched objects (a clamp, scissors) often have a free placement between the four
+    /// angles of the cluster's axes.
+    #[serde(default = "default_refine_angles")]
+    pub refine_angles: usize,
+    /// See `refine_angles` (m).
+    #[serde(default = "default_refine_offset")]
+    pub refine_offset_m: f64,
+}
+
+fn default_refine_angles() -> usize {
+    12
+}
+
+fn default_refine_offset() -> f64 {
+    0.01
 }
 
 fn default_max_split_frac() -> f64 {
@@ -176,6 +194,8 @@ impl Default for FittedScreen {
             min_wall_slope: default_min_wall_slope(),
             max_valley_m: default_max_valley(),
             max_split_frac: default_max_split_frac(),
+            refine_angles: default_refine_angles(),
+            refine_offset_m: default_refine_offset(),
         }
     }
 }
@@ -191,12 +211,19 @@ impl FittedScreen {
             ("screen.centre_search_m", self.centre_search_m),
             ("screen.opening_margin_m", self.opening_margin_m),
             ("screen.max_valley_m", self.max_valley_m),
+            ("screen.refine_offset_m", self.refine_offset_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(GraspError::InvalidParameter(format!(
                     "{n} = {v} must be finite and in [0, 0.5] m"
                 )));
             }
+        }
+        if self.refine_angles > 360 {
+            return Err(GraspError::InvalidParameter(format!(
+                "screen.refine_angles = {} must be at most 360",
+                self.refine_angles
+            )));
         }
         if !(self.min_wall_slope.is_finite() && (0.0..=100.0).contains(&self.min_wall_slope)) {
             return Err(GraspError::InvalidParameter(format!(

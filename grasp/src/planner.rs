@@ -15,6 +15,11 @@ use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use std::sync::Mutex;
 
+/// GDI at which both finger footprints are free (percent, with rounding slack).
+const FREE_GDI: f64 = 100.0 - 1e-9;
+/// Tie-break indices of the finer search's rectangles start here (after every coarse one).
+const REFINED_INDEX: usize = 1 << 40;
+
 /// What the planner saw and decided on a frame, for pictures and debugging.
 #[derive(Clone, Debug)]
 pub struct GdiDiagnostics {
@@ -379,129 +384,179 @@ impl GdiPlanner {
             ),
         };
         let kin = frame.intrinsics();
-        for c in 0..n_clusters {
-            let [cnt, su, sv, suu, svv, suv] = s.moments[c];
-            if cnt == 0.0 {
-                continue;
+        let refine_angles = match &p.screen {
+            Screen::Fitted(f) => f.refine_angles,
+            Screen::Paper => 0,
+        };
+        let refine_angle_set: Vec<f64> = (0..refine_angles)
+            .map(|i| i as f64 * PI / refine_angles as f64)
+            .collect();
+        for pass in 0..2 {
+            // The finer search: only when the coarse one found no placement with both finger
+            // footprints free among the grasps that pass the side tests.
+            if pass == 1
+                && (refine_angles == 0
+                    || s.ranked.iter().any(|(c, _, ok)| *ok && c.gdi >= FREE_GDI))
+            {
+                break;
             }
-            let (mu, mv) = (su / cnt, sv / cnt);
-            let mu20 = suu / cnt - mu * mu;
-            let mu02 = svv / cnt - mv * mv;
-            let mu11 = suv / cnt - mu * mv;
-            let major = 0.5 * (2.0 * mu11).atan2(mu20 - mu02);
-            // Snap the centre onto the object when the centroid misses it (a ring, an L, or a
-            // cluster spanning two objects): the cluster's sample nearest to the centroid.
-            let (mut cu, mut cv) = (mu, mv);
-            let on_object = Pixel::new(cu, cv)
-                .to_index(frame.width(), frame.height())
-                .is_some_and(|(u, v)| mask.get(u, v));
-            if !on_object {
-                let mut best = (f64::INFINITY, cu, cv);
-                for (pt, &l) in s.points.iter().zip(&s.clustering.labels) {
-                    if l == c {
-                        let d = (pt[0] as f64 - mu).powi(2) + (pt[1] as f64 - mv).powi(2);
-                        if d < best.0 {
-                            best = (d, pt[0] as f64, pt[1] as f64);
+            for c in 0..n_clusters {
+                let [cnt, su, sv, suu, svv, suv] = s.moments[c];
+                if cnt == 0.0 {
+                    continue;
+                }
+                let (mu, mv) = (su / cnt, sv / cnt);
+                let mu20 = suu / cnt - mu * mu;
+                let mu02 = svv / cnt - mv * mv;
+                let mu11 = suv / cnt - mu * mv;
+                let major = 0.5 * (2.0 * mu11).atan2(mu20 - mu02);
+                // Snap the centre onto the object when the centroid misses it (a ring, an L, or a
+                // cluster spanning two objects): the cluster's sample nearest to the centroid.
+                let (mut cu, mut cv) = (mu, mv);
+                let on_object = Pixel::new(cu, cv)
+                    .to_index(frame.width(), frame.height())
+                    .is_some_and(|(u, v)| mask.get(u, v));
+                if !on_object {
+                    let mut best = (f64::INFINITY, cu, cv);
+                    for (pt, &l) in s.points.iter().zip(&s.clustering.labels) {
+                        if l == c {
+                            let d = (pt[0] as f64 - mu).powi(2) + (pt[1] as f64 - mv).powi(2);
+                            if d < best.0 {
+                                best = (d, pt[0] as f64, pt[1] as f64);
+                            }
+                        }
+                    }
+                    (cu, cv) = (best.1, best.2);
+                }
+                // Pass 1: the centre and four neighbours `refine_offset_m` away, if on the object.
+                let mut centres = [(cu, cv); 5];
+                let mut n_centres = 1;
+                if pass == 1
+                    && let Screen::Fitted(f) = &p.screen
+                    && let Some(z0) =
+                        centre_depth(frame.depth(), cu.round() as i64, cv.round() as i64, 0)
+                {
+                    let d = f.refine_offset_m * kin.mean_focal() / z0 as f64;
+                    for (du, dv) in [(d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)] {
+                        let (u, v) = (cu + du, cv + dv);
+                        if Pixel::new(u, v)
+                            .to_index(frame.width(), frame.height())
+                            .is_some_and(|(iu, iv)| mask.get(iu, iv))
+                        {
+                            centres[n_centres] = (u, v);
+                            n_centres += 1;
                         }
                     }
                 }
-                (cu, cv) = (best.1, best.2);
-            }
-            let (iu, iv) = (cu.round() as i64, cv.round() as i64);
-            let angles: &[f64] = match p.angle_mode {
-                AngleMode::Fixed6 => &angles_fixed,
-                AngleMode::ClusterAxes => &[
-                    major + FRAC_PI_2,
-                    major + FRAC_PI_2 - FRAC_PI_4,
-                    major + FRAC_PI_2 + FRAC_PI_4,
-                    major,
-                ],
-            };
-            let Some(z_c) = centre_depth(frame.depth(), iu, iv, p.center_depth_radius) else {
-                rectangles += angles.len();
-                rejected += angles.len();
-                continue;
-            };
-            let g = self.geometry(frame, support, iu, iv, support_depth, z_c)?;
-            let fitted = match &p.screen {
-                Screen::Paper => None,
-                Screen::Fitted(f) => Some(self.fitted_geometry(frame, support, iu, iv, z_c, f)),
-            };
-            for (ai, &raw_angle) in angles.iter().enumerate() {
-                rectangles += 1;
-                let angle = raw_angle.rem_euclid(PI);
-                let scored = match &fitted {
-                    None => score_rect(
-                        frame.depth(),
-                        cu,
-                        cv,
-                        angle,
-                        z_c,
-                        p.hct_m as f32,
-                        &g,
-                        p.free_median_radius,
-                        p.refinement,
-                        &mut s.rect,
-                    ),
-                    Some((fg, z_tip, z_palm)) => score_fitted(
-                        frame.depth(),
-                        cu,
-                        cv,
-                        angle,
-                        *z_tip,
-                        *z_palm,
-                        fg,
-                        p.free_median_radius,
-                        &mut s.rect,
-                    ),
-                };
-                let Some(r) = scored else {
-                    rejected += 1;
-                    continue;
-                };
-                if r.gdi_plus < p.gdi_plus_cut {
-                    rejected += 1;
-                    continue;
+                for (oi, &(cu, cv)) in centres[..n_centres].iter().enumerate() {
+                    let (iu, iv) = (cu.round() as i64, cv.round() as i64);
+                    let angles: &[f64] = if pass == 1 {
+                        &refine_angle_set
+                    } else {
+                        match p.angle_mode {
+                            AngleMode::Fixed6 => &angles_fixed,
+                            AngleMode::ClusterAxes => &[
+                                major + FRAC_PI_2,
+                                major + FRAC_PI_2 - FRAC_PI_4,
+                                major + FRAC_PI_2 + FRAC_PI_4,
+                                major,
+                            ],
+                        }
+                    };
+                    let Some(z_c) = centre_depth(frame.depth(), iu, iv, p.center_depth_radius)
+                    else {
+                        rectangles += angles.len();
+                        rejected += angles.len();
+                        continue;
+                    };
+                    let g = self.geometry(frame, support, iu, iv, support_depth, z_c)?;
+                    let fitted = match &p.screen {
+                        Screen::Paper => None,
+                        Screen::Fitted(f) => {
+                            Some(self.fitted_geometry(frame, support, iu, iv, z_c, f))
+                        }
+                    };
+                    for (ai, &raw_angle) in angles.iter().enumerate() {
+                        rectangles += 1;
+                        let angle = raw_angle.rem_euclid(PI);
+                        let scored = match &fitted {
+                            None => score_rect(
+                                frame.depth(),
+                                cu,
+                                cv,
+                                angle,
+                                z_c,
+                                p.hct_m as f32,
+                                &g,
+                                p.free_median_radius,
+                                p.refinement,
+                                &mut s.rect,
+                            ),
+                            Some((fg, z_tip, z_palm)) => score_fitted(
+                                frame.depth(),
+                                cu,
+                                cv,
+                                angle,
+                                *z_tip,
+                                *z_palm,
+                                fg,
+                                p.free_median_radius,
+                                &mut s.rect,
+                            ),
+                        };
+                        let Some(r) = scored else {
+                            rejected += 1;
+                            continue;
+                        };
+                        if r.gdi_plus < p.gdi_plus_cut {
+                            rejected += 1;
+                            continue;
+                        }
+                        let (sn, cs) = angle.sin_cos();
+                        let center = Pixel::new(
+                            cu + r.shift_px * cs - r.shift_perp_px * sn,
+                            cv + r.shift_px * sn + r.shift_perp_px * cs,
+                        );
+                        // Missing depth is never a grasp centre.
+                        let centre_known = center
+                            .to_index(frame.width(), frame.height())
+                            .and_then(|(u, v)| frame.depth().get(u, v))
+                            .is_some();
+                        if !centre_known {
+                            rejected += 1;
+                            continue;
+                        }
+                        let depth_m = z_c as f64;
+                        let Ok(point) = kin.deproject(center.u, center.v, depth_m) else {
+                            rejected += 1;
+                            continue;
+                        };
+                        let scale = g.opening_px / p.gripper.max_opening_m;
+                        s.ranked.push((
+                            GraspCandidate {
+                                center,
+                                angle_rad: angle,
+                                opening_px: r.opening_px,
+                                opening_m: r.opening_m.unwrap_or(r.opening_px / scale),
+                                width_px: g.width_px,
+                                depth_m,
+                                gdi: r.gdi,
+                                gdi_plus: r.gdi_plus,
+                                score: r.gdi + r.gdi_plus,
+                                point_camera_m: point,
+                                cluster: c,
+                            },
+                            if pass == 0 {
+                                c * angles.len() + ai
+                            } else {
+                                REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
+                            },
+                            r.wall_slope >= min_wall_slope
+                                && r.valley_m <= max_valley
+                                && (max_split >= 1.0 || r.split_frac <= max_split),
+                        ));
+                    }
                 }
-                let (sn, cs) = angle.sin_cos();
-                let center = Pixel::new(
-                    cu + r.shift_px * cs - r.shift_perp_px * sn,
-                    cv + r.shift_px * sn + r.shift_perp_px * cs,
-                );
-                // Missing depth is never a grasp centre.
-                let centre_known = center
-                    .to_index(frame.width(), frame.height())
-                    .and_then(|(u, v)| frame.depth().get(u, v))
-                    .is_some();
-                if !centre_known {
-                    rejected += 1;
-                    continue;
-                }
-                let depth_m = z_c as f64;
-                let Ok(point) = kin.deproject(center.u, center.v, depth_m) else {
-                    rejected += 1;
-                    continue;
-                };
-                let scale = g.opening_px / p.gripper.max_opening_m;
-                s.ranked.push((
-                    GraspCandidate {
-                        center,
-                        angle_rad: angle,
-                        opening_px: r.opening_px,
-                        opening_m: r.opening_m.unwrap_or(r.opening_px / scale),
-                        width_px: g.width_px,
-                        depth_m,
-                        gdi: r.gdi,
-                        gdi_plus: r.gdi_plus,
-                        score: r.gdi + r.gdi_plus,
-                        point_camera_m: point,
-                        cluster: c,
-                    },
-                    c * angles.len() + ai,
-                    r.wall_slope >= min_wall_slope
-                        && r.valley_m <= max_valley
-                        && (max_split >= 1.0 || r.split_frac <= max_split),
-                ));
             }
         }
         // Best first: grasps that meet steep sides around one surface (fitted screen), score,

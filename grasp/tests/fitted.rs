@@ -6,7 +6,7 @@ use dispick_core::{
     Background, CameraIntrinsics, DepthImage, GraspCandidate, GraspPlanner, PlanContext, RgbImage,
     RgbdFrame,
 };
-use dispick_grasp::{FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
+use dispick_grasp::{AngleMode, FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -322,4 +322,54 @@ fn a_gap_bridged_by_one_touching_spot_splits_the_run() {
             .is_err()
         );
     }
+}
+
+/// An 11 cm square box (4 cm tall) with six 8 mm posts (3 cm tall) 7.3 cm from its centre at
+/// 0°, 30°, ..., 150°: each of the six fixed closing angles has a plate on a post, the angles
+/// in between (15°, 45°, ...) pass between them.
+fn box_among_posts() -> RgbdFrame {
+    let mut boxes = vec![(133, 93, 188, 148, 0.04)];
+    for i in 0..6 {
+        let th = (30.0 * i as f64).to_radians();
+        let (u, v) = (160.5 + 36.5 * th.cos(), 120.5 + 36.5 * th.sin());
+        let (u, v) = (u.round() as u32, v.round() as u32);
+        boxes.push((u - 2, v - 2, u + 2, v + 2, 0.03));
+    }
+    frame(&boxes, &[])
+}
+
+#[test]
+fn without_a_free_coarse_placement_a_finer_search_finds_one() {
+    let f = box_among_posts();
+    let planner = |refine_angles: usize| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                refine_angles,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(1),
+            angle_mode: AngleMode::Fixed6,
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    let coarse = plan(&planner(0), &f);
+    assert!(!coarse.is_empty());
+    assert!(coarse.iter().all(|c| c.gdi < 100.0), "{:?}", coarse[0]);
+    let fine = plan(&planner(12), &f);
+    assert!(fine[0].gdi >= 100.0 - 1e-9, "{:?}", fine[0]);
+    // Between two posts: 15° off a multiple of 30°.
+    let a = fine[0].angle_rad.to_degrees().rem_euclid(30.0);
+    assert!((a - 15.0).abs() < 1e-6, "{a}");
+    assert!(
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                refine_angles: 10_000,
+                ..FittedScreen::default()
+            }),
+            ..GdiParams::default()
+        })
+        .is_err()
+    );
 }
