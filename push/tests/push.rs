@@ -46,9 +46,11 @@ fn distance_transform_of_a_known_mask() {
 
 #[test]
 fn freest_point_is_far_from_a_corner_object() {
-    let f = frame_with(&[(5, 5, 45, 40, 0.05)]);
+    // 1 px = 3 mm: 20 px (60 mm) between the object and the image's corner edges, room for
+    // the closed fingers' 26 mm square.
+    let f = frame_with(&[(20, 20, 60, 55, 0.05)]);
     let plan = FreestPointPush::default()
-        .plan(&f, Pixel::new(25.0, 22.0))
+        .plan(&f, Pixel::new(40.0, 37.0))
         .unwrap();
     assert!(
         plan.freest.u > 100.0 && plan.freest.v > 60.0,
@@ -57,12 +59,23 @@ fn freest_point_is_far_from_a_corner_object() {
     );
     // Start behind the object (up-left of it, away from the freest point), end toward E.
     assert!(plan.safe);
-    assert!(plan.start.u < 5.0 || plan.start.v < 5.0, "{:?}", plan.start);
+    assert!(
+        plan.start.u < 20.0 || plan.start.v < 20.0,
+        "{:?}",
+        plan.start
+    );
     assert!(plan.start.distance(&plan.freest) > plan.from.distance(&plan.freest));
     assert!(plan.end.distance(&plan.freest) < plan.from.distance(&plan.freest));
     assert!(plan.length_m > 0.0 && plan.length_m <= 0.30 + 1e-9);
     // Camera-frame points at push height above the table.
     assert!((plan.start_camera_m.z - (TABLE as f64 - 0.02)).abs() < 1e-6);
+    // 5 px (15 mm) to the image's edges: the fingers do not fit behind it inside the image,
+    // the depth beyond is unknown, so the push is unsafe.
+    let f = frame_with(&[(5, 5, 45, 40, 0.05)]);
+    let plan = FreestPointPush::default()
+        .plan(&f, Pixel::new(25.0, 22.0))
+        .unwrap();
+    assert!(!plan.safe, "{:?}", plan.start);
 }
 
 #[test]
