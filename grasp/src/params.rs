@@ -154,6 +154,14 @@ pub struct FittedScreen {
     /// See `refine_angles` (m).
     #[serde(default = "default_refine_offset")]
     pub refine_offset_m: f64,
+    /// The finer search visits at most this many clusters, best coarse candidate first, and
+    /// stops at the first free placement (bounds its cost on frames where nothing is free).
+    #[serde(default = "default_refine_clusters")]
+    pub refine_clusters: usize,
+}
+
+fn default_refine_clusters() -> usize {
+    3
 }
 
 fn default_refine_angles() -> usize {
@@ -196,6 +204,7 @@ impl Default for FittedScreen {
             max_split_frac: default_max_split_frac(),
             refine_angles: default_refine_angles(),
             refine_offset_m: default_refine_offset(),
+            refine_clusters: default_refine_clusters(),
         }
     }
 }

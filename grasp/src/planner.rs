@@ -56,6 +56,8 @@ pub struct PlanScratch {
     clustering: Clustering,
     moments: Vec<[f64; 6]>,
     rect: RectScratch,
+    /// Cluster visiting order of a pass.
+    order: Vec<usize>,
     /// Candidates with their (cluster, angle) index and whether their plates meet steep sides.
     ranked: Vec<(GraspCandidate, usize, bool)>,
 }
@@ -384,9 +386,9 @@ impl GdiPlanner {
             ),
         };
         let kin = frame.intrinsics();
-        let refine_angles = match &p.screen {
-            Screen::Fitted(f) => f.refine_angles,
-            Screen::Paper => 0,
+        let (refine_angles, refine_clusters) = match &p.screen {
+            Screen::Fitted(f) => (f.refine_angles, f.refine_clusters),
+            Screen::Paper => (0, 0),
         };
         let refine_angle_set: Vec<f64> = (0..refine_angles)
             .map(|i| i as f64 * PI / refine_angles as f64)
@@ -400,7 +402,28 @@ impl GdiPlanner {
             {
                 break;
             }
-            for c in 0..n_clusters {
+            // Pass 1 visits the clusters best coarse candidate first, at most
+            // `refine_clusters` of them, and stops at the first free placement.
+            s.order.clear();
+            s.order.extend(0..n_clusters);
+            if pass == 1 {
+                let mut best = vec![f64::NEG_INFINITY; n_clusters];
+                for (cand, _, ok) in &s.ranked {
+                    let key = cand.score + if *ok { 1e3 } else { 0.0 };
+                    if cand.cluster < n_clusters && key > best[cand.cluster] {
+                        best[cand.cluster] = key;
+                    }
+                }
+                s.order
+                    .sort_by(|&a, &b| best[b].total_cmp(&best[a]).then(a.cmp(&b)));
+                s.order.truncate(refine_clusters);
+            }
+            for oc in 0..s.order.len() {
+                let c = s.order[oc];
+                if pass == 1 && oc > 0 && s.ranked.iter().any(|(c, _, ok)| *ok && c.gdi >= FREE_GDI)
+                {
+                    break;
+                }
                 let [cnt, su, sv, suu, svv, suv] = s.moments[c];
                 if cnt == 0.0 {
                     continue;
