@@ -22,7 +22,7 @@ pub enum Command {
     /// Feature Congestion clutter of a colour image.
     Clutter(crate::clutter_cmd::ClutterArgs),
     /// Clear one simulated heap with Disperse+Grasp, a picture per step.
-    Demo(crate::experiment::demo::DemoArgs),
+    Demo(crate::demo::DemoArgs),
     /// Run one of the paper's experiments (or the VGN protocol) in the simulator.
     Experiment(crate::experiment::ExperimentArgs),
     /// Merge the folders of sharded experiment runs.
@@ -55,7 +55,7 @@ pub fn dispatch(cmd: Command) -> Outcome {
     match cmd {
         Command::Plan(a) => pretty(&crate::plan::run(&a)?),
         Command::Clutter(a) => pretty(&crate::clutter_cmd::run(&a)?),
-        Command::Demo(a) => sim(crate::experiment::demo::run(&a)),
+        Command::Demo(a) => sim(crate::demo::run(&a)),
         Command::Experiment(a) => sim(crate::experiment::experiment(&a)),
         Command::Merge(a) => sim(crate::experiment::merge(&a)),
         Command::FitK(a) => sim(crate::experiment::fit_k(&a)),

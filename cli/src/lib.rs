@@ -8,8 +8,9 @@
 //!   `../shared/data/rgbd/<scene>/`, or `--color --depth --camera`), printed as a JSON document,
 //!   with an optional overlay picture ([`overlay`]);
 //! - [`clutter_cmd`]: `dispick clutter` — the Feature Congestion map of a colour image;
-//! - [`experiment`]: `dispick demo`, `dispick experiment`, `dispick merge`, `dispick fit-k` —
-//!   the simulated heaps, the paper's experiments and the VGN protocol;
+//! - [`demo`]: `dispick demo` — one simulated heap, a picture per step;
+//! - [`experiment`]: `dispick experiment`, `dispick merge`, `dispick fit-k` — the options and
+//!   files of the paper's experiments and the VGN protocol, which `dispick-eval` runs;
 //! - [`font`]: a 5x7 bitmap font for the overlay captions;
 //! - [`output`]: all-or-nothing file output (temporary file + rename, symbolic links followed,
 //!   devices and FIFOs written into, outputs that are inputs refused);
@@ -42,6 +43,7 @@
 
 pub mod cli;
 pub mod clutter_cmd;
+pub mod demo;
 pub mod errors;
 pub mod experiment;
 pub mod font;

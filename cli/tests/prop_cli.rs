@@ -258,7 +258,7 @@ fn trials_jsonl() -> (usize, usize) {
                 }
                 Err(e) => {
                     prop_assert!(garbage_inside, "{e} on {text:?}");
-                    prop_assert!(e.starts_with("trials.jsonl:"), "{e}");
+                    prop_assert!(e.to_string().starts_with("trials.jsonl:"), "{e}");
                 }
             }
             prop_assert!(big <= 32 * text.len() + (1 << 20), "{big} bytes");

@@ -39,6 +39,7 @@ mod holes;
 mod io;
 mod npy;
 mod quality;
+mod seed;
 mod topdown;
 mod traits;
 mod types;
@@ -62,6 +63,7 @@ pub use io::{
 pub use nalgebra::{Isometry3, Point3, Vector3};
 pub use npy::MAX_NPY_HEADER_BYTES;
 pub use quality::{FrameQuality, PlausibilityParams, Warning, assess_frame};
+pub use seed::mix_seed;
 pub use topdown::{TopDownGrasp, TopDownInfo, TopDownParams, TopDownView, plane_tilt_deg};
 pub use traits::{
     ClutterModel, DEFAULT_OBJECT_HEIGHT_M, GraspPlanner, ObjectCountEstimator, Policy, PushPlanner,

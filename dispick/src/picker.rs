@@ -358,14 +358,8 @@ pub fn grasp_optim_params() -> dispick_grasp::GdiParams {
     }
 }
 
-/// SplitMix64: decorrelates the per-step seeds derived from (base seed, step).
-pub fn mix_seed(seed: u64, step: u64) -> u64 {
-    let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// The seed mixer of the workspace (per-step seeds from (base seed, step)).
+pub use dispick_core::mix_seed;
 
 impl Picker {
     /// A builder with every default component.

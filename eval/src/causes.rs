@@ -1,7 +1,7 @@
 //! Why grasps fail and what pushes do: cause tables, success per object kind, push effect and
 //! how well the planner's and the clutter model's scores predict a failure (ROC AUC).
 
-use super::records::TrialRecord;
+use crate::records::TrialRecord;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

@@ -1,11 +1,14 @@
 //! The paper's experiments and the VGN benchmark: configurations, summaries, tables and plots.
 
-use super::causes::{CauseSummary, analyse};
-use super::episode::{HeapSetup, Protocol, removed};
-use super::plots;
-use super::records::{HeapKey, TrialRecord};
-use super::runner::{Config, first_attempts};
-use super::stats::{Metrics, metrics};
+use crate::causes::{CauseSummary, analyse};
+use crate::episode::{HeapSetup, Protocol, removed};
+use crate::error::{EvalError, Result};
+use crate::io::write_atomic;
+#[cfg(feature = "plots")]
+use crate::plots;
+use crate::records::{HeapKey, TrialRecord};
+use crate::runner::{Config, first_attempts};
+use crate::stats::{Metrics, metrics};
 use dispick::grasp::{GdiParams, GdiPlanner, KPolicy, Lct};
 use dispick::kestimate::{KEstimator, KModel};
 use dispick::{Picker, PolicyParams, Variant};
@@ -15,7 +18,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The experiments `dispick experiment` knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Experiment {
     /// Table I: GS, MPC, GS_wm, MPPH of the four variants.
     Table,
@@ -71,19 +75,47 @@ pub const SWEEP_T_LOCAL: [f64; 3] = [3.5, 4.5, 5.5];
 /// Seeds of the VGN protocol.
 pub const VGN_SEEDS: u64 = 5;
 
+/// A parameter file (`params.toml`, the tables `dispick plan --config` reads) applied to the
+/// variants of an experiment: its name (for messages) and its text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParamFile {
+    /// Where it came from (a path), the prefix of its error messages.
+    pub name: String,
+    /// The TOML text.
+    pub text: String,
+}
+
+impl ParamFile {
+    /// Variant `v` with this file's overrides.
+    pub fn picker(&self, v: Variant, seed: u64) -> std::result::Result<Picker, String> {
+        dispick::config::picker_from_toml_str(v, seed, &self.text)
+            .map_err(|m| format!("{}: {m}", self.name))
+    }
+}
+
+/// The picker of variant `v` (with the overrides of `config` when given).
+fn variant_picker(
+    v: Variant,
+    seed: u64,
+    config: Option<&ParamFile>,
+) -> std::result::Result<Picker, String> {
+    match config {
+        Some(c) => c.picker(v, seed),
+        None => Picker::variant(v, seed).map_err(|e| format!("--variant: {e}")),
+    }
+}
+
 fn variant_config(
     v: Variant,
     trials: usize,
     base_seed: u64,
     setup: &HeapSetup,
-    config: Option<&Path>,
+    config: Option<&ParamFile>,
 ) -> Config {
-    let config = config.map(Path::to_path_buf);
+    let config = config.cloned();
     Config {
         label: v.name().into(),
-        make: Box::new(move |seed| {
-            crate::plan::build_picker(v, seed, config.as_deref()).map_err(|e| e.to_string())
-        }),
+        make: Box::new(move |seed| variant_picker(v, seed, config.as_ref())),
         setup: setup.clone(),
         trials,
         per_heap: false,
@@ -125,7 +157,7 @@ pub fn configs(
     trials: usize,
     base_seed: u64,
     setup: &HeapSetup,
-    config: Option<&Path>,
+    config: Option<&ParamFile>,
 ) -> Vec<Config> {
     match e {
         Experiment::Table => Variant::ALL
@@ -309,7 +341,18 @@ pub fn summarise(
     configs: &[Config],
     heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>,
     command: &str,
-) -> Result<Summary, String> {
+) -> Result<Summary> {
+    summarise_configs(e.name(), configs, heaps, command)
+}
+
+/// [`summarise`] for any configurations (a user's policies): `experiment` names the run in the
+/// summary.
+pub fn summarise_configs<P>(
+    experiment: &str,
+    configs: &[Config<P>],
+    heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>,
+    command: &str,
+) -> Result<Summary> {
     let mut out = Vec::new();
     for c in configs {
         let recs = first_attempts(heaps, &c.label, c.trials, c.per_heap)?;
@@ -345,14 +388,14 @@ pub fn summarise(
         });
     }
     Ok(Summary {
-        experiment: e.name().into(),
+        experiment: experiment.into(),
         trials: configs.first().map_or(0, |c| c.trials),
         configs: out,
         command: command.into(),
     })
 }
 
-fn pct(r: &super::stats::Rate) -> String {
+fn pct(r: &crate::stats::Rate) -> String {
     format!(
         "{:.1} [{:.1}, {:.1}]",
         100.0 * r.value,
@@ -362,8 +405,8 @@ fn pct(r: &super::stats::Rate) -> String {
 }
 
 /// Writes `summary.json`, `results.md` and the plots of an experiment into `out`.
-pub fn write_outputs(e: Experiment, s: &Summary, out: &Path) -> Result<(), String> {
-    let json = serde_json::to_string_pretty(s).map_err(|e| e.to_string())?;
+pub fn write_outputs(e: Experiment, s: &Summary, out: &Path) -> Result<()> {
+    let json = serde_json::to_string_pretty(s).map_err(|e| EvalError::Records(e.to_string()))?;
     write_atomic(&out.join("summary.json"), json.as_bytes())?;
     let mut md = String::new();
     let _ = writeln!(
@@ -439,15 +482,17 @@ pub fn write_outputs(e: Experiment, s: &Summary, out: &Path) -> Result<(), Strin
         .iter()
         .map(|c| (c.config.as_str(), &c.causes))
         .collect();
-    md.push_str(&super::causes::markdown(&rows));
+    md.push_str(&crate::causes::markdown(&rows));
     write_atomic(&out.join("results.md"), md.as_bytes())?;
-    plot(e, s, out)
+    #[cfg(feature = "plots")]
+    plots::experiment_plots(e, s, out)?;
+    Ok(())
 }
 
 /// (policy, GSR mean ± std, DR mean ± std, rounds).
-type VgnRow = (String, (f64, f64), (f64, f64), usize);
+pub(crate) type VgnRow = (String, (f64, f64), (f64, f64), usize);
 
-fn vgn_rows(s: &Summary) -> Vec<VgnRow> {
+pub(crate) fn vgn_rows(s: &Summary) -> Vec<VgnRow> {
     let mut groups: BTreeMap<String, Vec<&ConfigSummary>> = BTreeMap::new();
     for c in &s.configs {
         let name = c.config.split('/').next().unwrap_or(&c.config).to_string();
@@ -469,187 +514,4 @@ fn mean_std(x: &[f64]) -> (f64, f64) {
     let m = x.iter().sum::<f64>() / n;
     let v = x.iter().map(|a| (a - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
     (m, v.sqrt())
-}
-
-fn plot(e: Experiment, s: &Summary, out: &Path) -> Result<(), String> {
-    let labels: Vec<String> = s.configs.iter().map(|c| c.config.clone()).collect();
-    let tri = |f: fn(&Metrics) -> &super::stats::Rate| -> Vec<(f64, f64, f64)> {
-        s.configs
-            .iter()
-            .map(|c| {
-                let r = f(&c.metrics);
-                (100.0 * r.value, 100.0 * r.lo, 100.0 * r.hi)
-            })
-            .collect()
-    };
-    match e {
-        Experiment::Table => {
-            // The paper's simulation results (Table I): GS, MPC, GS_wm per variant.
-            let paper = |label: &str| -> Option<[f64; 3]> {
-                match label {
-                    "baseline" => Some([75.2, 3.7, 71.5]),
-                    "grasp-optim" => Some([77.5, 3.5, 74.0]),
-                    "grasp-optim-adaptive" => Some([80.9, 1.9, 79.0]),
-                    "disperse-grasp" => Some([84.2, 0.4, 83.8]),
-                    _ => None,
-                }
-            };
-            let reference: Vec<Vec<Option<f64>>> = (0..3)
-                .map(|k| labels.iter().map(|l| paper(l).map(|p| p[k])).collect())
-                .collect();
-            plots::bars_with_reference(
-                &out.join("table1.png"),
-                "Table I: GS, MPC and GS_wm (95 % CI); outlines: the paper's simulation",
-                &labels,
-                &[
-                    ("GS %", tri(|m| &m.gs)),
-                    ("MPC %", tri(|m| &m.mpc)),
-                    ("GS_wm %", tri(|m| &m.gs_wm)),
-                ],
-                &reference,
-                "percent",
-            )
-        }
-        Experiment::Singles => plots::bars(
-            &out.join("singles.png"),
-            "Isolated objects: first-grasp success (95 % CI)",
-            &labels,
-            &[("GS %", tri(|m| &m.gs)), ("GS_wm %", tri(|m| &m.gs_wm))],
-            "percent",
-        ),
-        Experiment::KAblation => {
-            let series = bin_series(s, |m| 100.0 * m.gs.value);
-            plots::lines(
-                &out.join("fig6_k_ablation.png"),
-                "Fig. 6: grasp success vs objects in scene (bin centres)",
-                "objects in scene",
-                "GS %",
-                &series,
-            )
-        }
-        Experiment::GdiSweep => {
-            let values = grid(
-                s,
-                &SWEEP_LCT_M,
-                &SWEEP_HCT_M,
-                |x, y| format!("lct{x}-hct{y}"),
-                |m| m.gs.value,
-            );
-            plots::heatmap(
-                &out.join("fig7_gdi_sweep.png"),
-                "Fig. 7: GS % over LCT x HCT",
-                &SWEEP_LCT_M,
-                &SWEEP_HCT_M,
-                &values,
-                "LCT (m)",
-                "HCT (m)",
-            )
-        }
-        Experiment::ThresholdSweep => {
-            let values = grid(
-                s,
-                &SWEEP_T_GLOBAL,
-                &SWEEP_T_LOCAL,
-                |x, y| format!("tg{x}-tl{y}"),
-                |m| m.gs_wm.value,
-            );
-            plots::heatmap(
-                &out.join("threshold_sweep.png"),
-                "Disperse+Grasp: GS_wm % over T_global x T_local",
-                &SWEEP_T_GLOBAL,
-                &SWEEP_T_LOCAL,
-                &values,
-                "T_global",
-                "T_local",
-            )
-        }
-        Experiment::ClutterEffect => {
-            for (file, title, ylab, f) in [
-                (
-                    "fig8_local_clutter.png",
-                    "Fig. 8a: mean local clutter of executed grasps",
-                    "local clutter",
-                    0,
-                ),
-                ("fig8_mpc.png", "Fig. 8b: multi-object picks", "MPC %", 1),
-                ("fig8_gs.png", "Fig. 8c: grasp success", "GS %", 2),
-            ] {
-                let series = bin_series(s, |m| match f {
-                    0 => m.mean_local_clutter.unwrap_or(0.0),
-                    1 => 100.0 * m.mpc.value,
-                    _ => 100.0 * m.gs.value,
-                });
-                plots::lines(&out.join(file), title, "objects in scene", ylab, &series)?;
-            }
-            Ok(())
-        }
-        Experiment::Vgn => {
-            let rows = vgn_rows(s);
-            let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
-            let gsr = rows
-                .iter()
-                .map(|r| (r.1.0, r.1.0 - r.1.1, r.1.0 + r.1.1))
-                .collect();
-            let dr = rows
-                .iter()
-                .map(|r| (r.2.0, r.2.0 - r.2.1, r.2.0 + r.2.1))
-                .collect();
-            plots::bars(
-                &out.join("vgn.png"),
-                "VGN protocol: GSR and DR (mean ± std over seeds)",
-                &labels,
-                &[("GSR %", gsr), ("DR %", dr)],
-                "percent",
-            )
-        }
-    }
-}
-
-/// `values[row][col]` of a heat map: the metric of the configuration labelled `label(xs[col],
-/// ys[row])`, NaN when it did not run.
-fn grid(
-    s: &Summary,
-    xs: &[f64],
-    ys: &[f64],
-    label: impl Fn(f64, f64) -> String,
-    metric: impl Fn(&Metrics) -> f64,
-) -> Vec<Vec<f64>> {
-    ys.iter()
-        .map(|&y| {
-            xs.iter()
-                .map(|&x| {
-                    let l = label(x, y);
-                    s.configs
-                        .iter()
-                        .find(|c| c.config == l)
-                        .map_or(f64::NAN, |c| metric(&c.metrics))
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// One line per configuration: `y(metrics)` at the centre of each objects-in-scene bin that has
-/// attempts.
-fn bin_series(s: &Summary, y: impl Fn(&Metrics) -> f64) -> Vec<(String, Vec<(f64, f64)>)> {
-    s.configs
-        .iter()
-        .map(|c| {
-            let pts = c
-                .by_objects
-                .iter()
-                .enumerate()
-                .filter(|(_, (_, m))| m.attempts > 0)
-                .map(|(b, (_, m))| (3.0 + 5.0 * b as f64, y(m)))
-                .collect();
-            (c.config.clone(), pts)
-        })
-        .collect()
-}
-
-/// Writes a file through a temporary sibling and a rename (nothing half-written).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }

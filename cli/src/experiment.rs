@@ -1,21 +1,14 @@
-//! Simulated experiments: `dispick demo`, `dispick experiment`, `dispick merge`, `dispick fit-k`.
+//! Simulated experiments: `dispick experiment`, `dispick merge`, `dispick fit-k` — the options,
+//! the files they read and the documents they print; the runs themselves are `dispick-eval`'s.
 //!
 //! Every trial is appended to `trials.jsonl` as its heap finishes; heap i's seed depends only on
 //! (base seed, i), so shards (`--shard i/n`, Slurm arrays, Kubernetes Indexed Jobs) merged with
 //! `dispick merge` give the single run's result.
 
-pub mod causes;
-pub mod demo;
-pub mod episode;
-pub mod manifest;
-pub mod plots;
-pub mod protocols;
-pub mod records;
-pub mod runner;
-pub mod stats;
-
-use protocols::{Experiment, configs, summarise, write_outputs};
-use runner::Shard;
+pub use dispick_eval::{
+    Experiment, ParamFile, causes, episode, manifest, protocols, records, runner, stats,
+};
+use dispick_eval::{RunOutcome, RunSpec, Shard};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `dispick experiment`.
@@ -63,47 +56,35 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     if trials == 0 {
         return Err("--trials must be at least 1".into());
     }
-    let shard = Shard::from_env(a.shard.as_deref())?;
-    let setup = episode::HeapSetup {
+    let shard = Shard::from_env(a.shard.as_deref()).map_err(|e| e.to_string())?;
+    let setup = dispick_eval::HeapSetup {
         resolution: crate::limits::parse_resolution(&a.resolution)?,
         ..Default::default()
     };
-    let mut cfgs = configs(a.experiment, trials, a.seed, &setup, a.config.as_deref());
-    if let Some(only) = &a.only {
-        let keep: Vec<&str> = only.split(',').map(str::trim).collect();
-        cfgs.retain(|c| keep.contains(&c.label.as_str()));
-        if cfgs.is_empty() {
-            return Err(format!("--only {only:?} matches no configuration"));
-        }
-    }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(a.experiment.name()));
-    let out = if shard.count > 1 {
-        out.join(format!("shard-{}-of-{}", shard.index, shard.count))
-    } else {
-        out
+    let config = match &a.config {
+        Some(p) => Some(ParamFile {
+            name: p.display().to_string(),
+            text: dispick::core::read_text_capped(p, "parameter file")
+                .map_err(|e| e.to_string())?,
+        }),
+        None => None,
     };
-    let mut manifest = manifest::Manifest::for_run(
-        a.experiment.name(),
-        a.seed,
+    let spec = RunSpec {
+        experiment: a.experiment,
         trials,
-        setup.resolution,
-        &cfgs,
+        seed: a.seed,
         shard,
-    );
-    if let Some(p) = &a.config {
-        manifest.config =
-            Some(dispick::core::read_text_capped(p, "parameter file").map_err(|e| e.to_string())?);
-    }
-    if !a.resume && out.join("trials.jsonl").exists() {
-        return Err(format!(
-            "{} exists: pass --resume to continue it or choose another --out",
-            out.join("trials.jsonl").display()
-        ));
-    }
-    manifest::prepare_run_dir(&out, &manifest, a.resume)?;
+        out: a
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(a.experiment.name())),
+        resume: a.resume,
+        threads: a.threads,
+        setup,
+        only: a.only.clone(),
+        config,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -114,34 +95,25 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let t0 = std::time::Instant::now();
-    let path = runner::run(
-        a.experiment.name(),
-        &cfgs,
-        shard,
-        &out,
-        a.resume,
-        a.threads,
-        |label, done, want| {
-            bar.set_length(want as u64);
-            bar.set_position(done as u64);
-            bar.set_message(label.to_string());
-        },
-    )?;
+    let outcome = dispick_eval::run_experiment(&spec, |label, done, want| {
+        bar.set_length(want as u64);
+        bar.set_position(done as u64);
+        bar.set_message(label.to_string());
+    })
+    .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
-    if shard.count > 1 {
-        return Ok(
-            serde_json::json!({"experiment": a.experiment.name(), "shard": format!("{}/{}", shard.index, shard.count), "trials_jsonl": path.display().to_string(), "wall_s": wall}),
-        );
+    match outcome {
+        RunOutcome::Shard { trials_jsonl } => Ok(
+            serde_json::json!({"experiment": a.experiment.name(), "shard": format!("{}/{}", shard.index, shard.count), "trials_jsonl": trials_jsonl.display().to_string(), "wall_s": wall}),
+        ),
+        RunOutcome::Whole { summary, out } => {
+            let mut v = serde_json::to_value(&summary).map_err(|e| e.to_string())?;
+            v["wall_s"] = wall.into();
+            v["out"] = out.display().to_string().into();
+            Ok(v)
+        }
     }
-    let heaps = runner::merge_dirs(std::slice::from_ref(&out))?;
-    let summary = summarise(a.experiment, &cfgs, &heaps, &command)?;
-    write_outputs(a.experiment, &summary, &out)?;
-    let mut v = serde_json::to_value(&summary).map_err(|e| e.to_string())?;
-    v["wall_s"] = wall.into();
-    v["out"] = out.display().to_string().into();
-    Ok(v)
 }
 
 /// Arguments of `dispick merge`.
@@ -177,7 +149,7 @@ fn check_merge_out(out: &Path, dirs: &[PathBuf]) -> Result<(), String> {
             out.display()
         ));
     }
-    match manifest::Manifest::read(out)? {
+    match manifest::Manifest::read(out).map_err(|e| e.to_string())? {
         Some(m) if m.merged_from.is_empty() => Err(format!(
             "--out {}: holds a run of its own (shard {}/{}), not an earlier merge; refusing to \
              overwrite it",
@@ -208,65 +180,10 @@ pub fn merge(a: &MergeArgs) -> Result<serde_json::Value, String> {
         }
     }
     check_merge_out(&a.out, &a.dirs)?;
-    let mut manifests = Vec::new();
-    for d in &a.dirs {
-        let m = manifest::Manifest::read(d)?.ok_or_else(|| {
-            format!(
-                "{}: no {} (a shard folder written by `dispick experiment` has one)",
-                d.display(),
-                manifest::MANIFEST_FILE
-            )
-        })?;
-        manifests.push((d.clone(), m));
-    }
-    let req = manifest::MergeRequest {
-        experiment: a.experiment.name(),
-        seed: a.seed,
-        trials: a.trials,
-    };
-    let run = manifest::check_shards(&manifests, &req)?;
-    let (heaps, reports) = runner::merge_checked(&manifests)?;
-    let setup = episode::HeapSetup {
-        resolution: (run.resolution[0], run.resolution[1]),
-        ..Default::default()
-    };
-    let cfgs: Vec<runner::Config> = configs(a.experiment, run.trials, run.seed, &setup, None)
-        .into_iter()
-        .filter(|c| run.config(&c.label).is_some())
-        .collect();
-    for c in &cfgs {
-        let e = run.config(&c.label).expect("filtered above");
-        if (e.base_seed, e.trials, e.per_heap) != (c.base_seed, c.trials, c.per_heap) {
-            return Err(format!(
-                "configuration {}: the shards ran it with base seed {} and {} trials, this dispick \
-                 would use {} and {}",
-                c.label, e.base_seed, e.trials, c.base_seed, c.trials
-            ));
-        }
-    }
-    if cfgs.len() != run.configurations.len() {
-        return Err(format!(
-            "the shards ran configurations this dispick's `{}` does not have",
-            a.experiment.name()
-        ));
-    }
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-    // Keep exactly the records of the merged run (the first `trials` of each configuration).
-    let mut kept = std::collections::BTreeMap::new();
-    for c in &cfgs {
-        for r in runner::first_attempts(&heaps, &c.label, c.trials, c.per_heap)? {
-            kept.entry((r.config.clone(), r.heap))
-                .or_insert_with(Vec::new)
-                .push(r);
-        }
-    }
-    records::rewrite(&a.out.join("trials.jsonl"), &kept).map_err(|e| e.to_string())?;
-    let mut merged = run.clone();
-    merged.merged_from = a.dirs.iter().map(|d| d.display().to_string()).collect();
-    merged.write(&a.out)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let summary = summarise(a.experiment, &cfgs, &heaps, &command)?;
-    write_outputs(a.experiment, &summary, &a.out)?;
+    let (summary, reports) =
+        dispick_eval::merge(a.experiment, &a.dirs, a.seed, a.trials, &a.out, &command)
+            .map_err(|e| e.to_string())?;
     let mut v = serde_json::to_value(&summary).map_err(|e| e.to_string())?;
     v["inputs"] = serde_json::to_value(
         reports
@@ -294,21 +211,7 @@ pub struct FitKArgs {
 
 /// Fits k = b0 + b1 A + b2 Gcs on logged (A, Gcs, true count) triples.
 pub fn fit_k(a: &FitKArgs) -> Result<serde_json::Value, String> {
-    let mut samples = Vec::new();
-    for p in &a.trials {
-        let (heaps, _) = records::load_checked(p)?;
-        for r in heaps.values().flatten() {
-            if let Some(g) = r.global_clutter
-                && r.action != "done"
-            {
-                samples.push(dispick::kestimate::Sample {
-                    area_fraction: r.area_fraction,
-                    global_clutter: g,
-                    count: r.objects_before as f64,
-                });
-            }
-        }
-    }
+    let samples = dispick_eval::experiment::k_samples(&a.trials).map_err(|e| e.to_string())?;
     let fit = dispick::kestimate::KModel::fit(&samples, a.k_max).map_err(|e| e.to_string())?;
     if let Some(out) = &a.out {
         let ins: Vec<&Path> = a.trials.iter().map(PathBuf::as_path).collect();

@@ -1,6 +1,6 @@
 //! The paper's metrics with 95 % Wilson intervals.
 
-use super::records::TrialRecord;
+use crate::records::TrialRecord;
 use serde::Serialize;
 
 /// A rate with its 95 % Wilson score interval.

@@ -1,15 +1,17 @@
 //! One heap (round) cleared by a policy in the simulator.
 
-use super::records::TrialRecord;
-use dispick::core::{Decision, Outcome, Policy, RgbdFrame};
-use dispick::{DecisionTrace, Picker, mix_seed};
+use crate::error::{EvalError, Result};
+use crate::records::TrialRecord;
+use dispick::core::{Decision, Outcome, Pixel, Policy, RgbdFrame};
+use dispick::{DecisionTrace, Picker};
 use dispick_sim::{
-    Camera, GraspCause, GraspCommand, Gripper, NO_OBJECT, ObjectId, PileParams, PushCommand,
-    Renderer, Scene, SceneParams, SimError, generate_pile, pile_kinds, ycb_library,
+    Camera, GraspCause, NO_OBJECT, ObjectId, ObjectSpec, PileParams, Scene, SimConfig, SimError,
+    Simulation, heap_seed, pile_kinds, ycb_library,
 };
-use std::sync::OnceLock;
+use std::any::Any;
+use std::sync::{Arc, OnceLock};
 
-/// Which benchmark protocol a heap follows (SIMULATION.md §Protocols).
+/// Which benchmark protocol a heap follows (docs/SIMULATION.md §Protocols).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Protocol {
     /// The paper's: heaps of `10..=20` objects, until empty, 10 consecutive failed actions or
@@ -23,7 +25,7 @@ pub enum Protocol {
 }
 
 impl Protocol {
-    /// "paper" or "vgn".
+    /// "paper", "vgn" or "singles".
     pub fn name(&self) -> &'static str {
         match self {
             Protocol::Paper => "paper",
@@ -41,10 +43,15 @@ impl Protocol {
         }
     }
 
-    /// Pile parameters (object count range).
-    pub fn pile(&self, objects: Option<usize>) -> PileParams {
+    /// Pile parameters: `objects` objects per heap when given (an inclusive range), else the
+    /// protocol's count (the paper's `10..=20`, VGN's 5, one for singles).
+    pub fn pile(&self, objects: Option<(usize, usize)>) -> PileParams {
         match (self, objects) {
-            (_, Some(n)) => PileParams::with_count(n),
+            (_, Some((lo, hi))) => PileParams {
+                count_min: lo,
+                count_max: hi,
+                ..PileParams::default()
+            },
             (Protocol::Paper, None) => PileParams::default(),
             (Protocol::Vgn, None) => PileParams::with_count(5),
             (Protocol::Singles, None) => PileParams::with_count(1),
@@ -52,15 +59,23 @@ impl Protocol {
     }
 }
 
+/// The YCB-like library of `dispick-sim`, built once per process.
+pub fn default_library() -> Arc<[ObjectSpec]> {
+    static LIB: OnceLock<Arc<[ObjectSpec]>> = OnceLock::new();
+    LIB.get_or_init(|| ycb_library().into()).clone()
+}
+
 /// What a heap needs besides the policy.
 #[derive(Clone, Debug)]
 pub struct HeapSetup {
     /// Protocol.
     pub protocol: Protocol,
-    /// Fixed number of objects (`None`: the protocol's range).
-    pub objects: Option<usize>,
+    /// Objects per heap, an inclusive range (`None`: the protocol's count).
+    pub objects: Option<(usize, usize)>,
     /// Camera image size.
     pub resolution: (u32, u32),
+    /// The object set heaps are drawn from (default: the YCB-like library).
+    pub library: Arc<[ObjectSpec]>,
 }
 
 impl Default for HeapSetup {
@@ -69,6 +84,7 @@ impl Default for HeapSetup {
             protocol: Protocol::Paper,
             objects: None,
             resolution: (640, 480),
+            library: default_library(),
         }
     }
 }
@@ -86,42 +102,42 @@ pub struct HeapLabels {
     pub heap: u64,
 }
 
-/// The seed of heap `heap` of a run: a function of (base seed, heap) only, so that every
-/// configuration of an experiment sees the same heaps and shards can run anywhere.
-pub fn heap_seed(base_seed: u64, heap: u64) -> u64 {
-    mix_seed(base_seed ^ 0x6865_6170, heap)
-}
-
-fn library() -> &'static [dispick_sim::ObjectSpec] {
-    static LIB: OnceLock<Vec<dispick_sim::ObjectSpec>> = OnceLock::new();
-    LIB.get_or_init(ycb_library)
-}
-
 /// A step of a heap, for the demo's pictures and progress lines.
 pub struct StepView<'a> {
     /// The frame the decision was made on.
     pub frame: &'a RgbdFrame,
     /// The decision.
     pub decision: &'a Decision,
-    /// Its trace.
-    pub trace: &'a DecisionTrace,
+    /// Its trace, when the policy is a [`Picker`] (other policies give none).
+    pub trace: Option<&'a DecisionTrace>,
     /// The logged record (after execution).
     pub record: &'a TrialRecord,
 }
 
-/// Generates heap `labels.heap` and clears it with `picker`; `on_step` sees every action.
+/// The [`Picker`] behind a policy, when it is one: the loop then logs the picker's trace
+/// (clutter scores, A, k, planning time, reason) and tells it the true object count (for the
+/// `Exact` estimator of the k ablation). Any other [`Policy`] is run through `decide` and
+/// `report` alone.
+fn as_picker<P: Policy + 'static>(policy: &mut P) -> Option<&mut Picker> {
+    (policy as &mut dyn Any).downcast_mut::<Picker>()
+}
+
+/// Generates heap `labels.heap` and clears it with `policy`; `on_step` sees every action.
 ///
-/// A simulator failure (a body faster than the speed limit, NaN) ends the heap with an `error`
-/// record carrying the message, after the actions that completed: it is deterministic, so the
-/// heap replays identically, and the metrics skip it. Configuration errors are returned.
-pub fn run_heap(
-    picker: &mut Picker,
+/// A simulator failure (a body faster than the speed limit, NaN) or a decision error ends the
+/// heap with an `error` record carrying the message, after the actions that completed: it is
+/// deterministic, so the heap replays identically, and the metrics skip it.
+///
+/// Errors: [`EvalError::Sim`] when the camera resolution is invalid is logged the same way;
+/// `Err` only when a heap produced no record at all.
+pub fn run_heap<P: Policy + 'static>(
+    policy: &mut P,
     setup: &HeapSetup,
     labels: &HeapLabels,
     on_step: impl FnMut(&StepView<'_>),
-) -> Result<Vec<TrialRecord>, String> {
+) -> Result<Vec<TrialRecord>> {
     let mut records = Vec::new();
-    if let Err(HeapError::Sim(msg)) = try_heap(picker, setup, labels, on_step, &mut records) {
+    if let Err(msg) = try_heap(policy, setup, labels, on_step, &mut records) {
         records.push(TrialRecord {
             heap_objects: records.first().map_or(0, |r| r.heap_objects),
             action_index: records.len(),
@@ -130,7 +146,7 @@ pub fn run_heap(
             ..heap_record(setup, labels)
         });
     } else if records.is_empty() {
-        return Err(format!("heap {}: no record", labels.heap));
+        return Err(EvalError::Run(format!("heap {}: no record", labels.heap)));
     }
     let n = records.len();
     for r in &mut records {
@@ -139,37 +155,45 @@ pub fn run_heap(
     Ok(records)
 }
 
-enum HeapError {
-    Sim(String),
-}
-
-fn try_heap(
-    picker: &mut Picker,
-    setup: &HeapSetup,
-    labels: &HeapLabels,
-    mut on_step: impl FnMut(&StepView<'_>),
-    records: &mut Vec<TrialRecord>,
-) -> Result<(), HeapError> {
-    let seed = heap_seed(labels.base_seed, labels.heap);
-    let scene_params = SceneParams::default();
+/// The simulated cell of one heap: the default scene, gripper and camera at `resolution`, and
+/// the heap's pile (singles: one object of the kind `heap mod K`).
+fn heap_simulation(setup: &HeapSetup, heap: u64) -> std::result::Result<Simulation, String> {
     let mut pile = setup.protocol.pile(setup.objects);
     if setup.protocol == Protocol::Singles {
-        let kinds = pile_kinds(library(), &pile).map_err(|e| HeapError::Sim(e.to_string()))?;
-        let kind = &kinds[(labels.heap % kinds.len().max(1) as u64) as usize];
+        let kinds = pile_kinds(&setup.library, &pile).map_err(|e| e.to_string())?;
+        let kind = &kinds[(heap % kinds.len().max(1) as u64) as usize];
         pile = PileParams {
             kinds: Some(vec![kind.name.clone()]),
             ..PileParams::with_count(1)
         };
     }
-    let (mut scene, report) = generate_pile(&scene_params, &pile, library(), seed)
-        .map_err(|e| HeapError::Sim(format!("heap {}: pile generation: {e}", labels.heap)))?;
     let camera = Camera::default()
         .scaled(setup.resolution.0, setup.resolution.1)
-        .map_err(|e| HeapError::Sim(e.to_string()))?;
-    let mut renderer = Renderer::new(camera.clone()).map_err(|e| HeapError::Sim(e.to_string()))?;
-    let gripper = Gripper::new(Default::default()).map_err(|e| HeapError::Sim(e.to_string()))?;
-    picker.reset();
-    let n0 = scene.object_count();
+        .map_err(|e| e.to_string())?;
+    let config = SimConfig {
+        camera,
+        pile,
+        ..SimConfig::default()
+    };
+    Simulation::with_shared_library(config, setup.library.clone()).map_err(|e| e.to_string())
+}
+
+fn try_heap<P: Policy + 'static>(
+    policy: &mut P,
+    setup: &HeapSetup,
+    labels: &HeapLabels,
+    mut on_step: impl FnMut(&StepView<'_>),
+    records: &mut Vec<TrialRecord>,
+) -> std::result::Result<(), String> {
+    let seed = heap_seed(labels.base_seed, labels.heap);
+    let mut sim = heap_simulation(setup, labels.heap)?;
+    let report = sim
+        .new_heap(labels.base_seed, labels.heap)
+        .map_err(|e| format!("heap {}: pile generation: {e}", labels.heap))?;
+    if let Some(p) = as_picker(policy) {
+        p.reset();
+    }
+    let n0 = sim.objects_left();
     let cap = match setup.protocol {
         Protocol::Singles => 1,
         _ => 3 * report.requested.max(1),
@@ -184,26 +208,31 @@ fn try_heap(
         });
         return Ok(());
     }
-    let fail = |e: &dyn std::fmt::Display| {
-        HeapError::Sim(format!("heap {} (seed {seed}): {e}", labels.heap))
-    };
-    while scene.object_count() > 0
+    let fail = |e: &dyn std::fmt::Display| format!("heap {} (seed {seed}): {e}", labels.heap);
+    while sim.objects_left() > 0
         && records.len() < cap
         && consecutive_failed < setup.protocol.max_consecutive_failures()
     {
-        let before = scene.object_count();
-        picker.set_true_count(Some(before));
-        scene.settle_for_observation().map_err(|e| fail(&e))?;
-        let (frame, labels_img) = renderer
-            .render_frame_labelled(&scene)
-            .map_err(|e| fail(&e))?;
-        let object_at = |p: dispick::core::Pixel| -> Option<ObjectId> {
+        let before = sim.objects_left();
+        let (frame, labels_img) = sim.observe_labelled().map_err(|e| fail(&e))?;
+        let object_at = |p: Pixel| -> Option<ObjectId> {
             let (u, v) = p.to_index(frame.width(), frame.height())?;
             let l = labels_img[(v as usize) * frame.width() as usize + u as usize];
             (l != NO_OBJECT).then_some(ObjectId(l))
         };
-        let (decision, trace) = picker.decide_traced(&frame).map_err(|e| fail(&e))?;
-        let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
+        let t0 = std::time::Instant::now();
+        let (decision, trace) = match as_picker(policy) {
+            Some(p) => {
+                p.set_true_count(Some(before));
+                let (d, t) = p.decide_traced(&frame).map_err(|e| fail(&e))?;
+                (d, Some(t))
+            }
+            None => (policy.decide(&frame).map_err(|e| fail(&e))?, None),
+        };
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let chosen = trace
+            .as_ref()
+            .and_then(|t| t.chosen.and_then(|i| t.candidates.get(i)));
         let target_id = match &decision {
             Decision::Grasp(c) => object_at(c.center),
             Decision::Push(p) => object_at(p.from),
@@ -213,33 +242,30 @@ fn try_heap(
             heap_objects: n0,
             action_index: records.len(),
             action: decision.kind().into(),
-            reason: serde_json::to_value(trace.reason)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_default(),
             objects_before: before,
-            global_clutter: trace.global_clutter,
-            local_clutter: trace
-                .chosen
-                .and_then(|i| trace.local_clutter.get(i).copied()),
-            area_fraction: trace.area_fraction,
-            k: trace.k,
-            planning_ms: trace.timing.total_ms,
-            target: target_id.and_then(|id| kind_of(&scene, id)),
+            target: target_id.and_then(|id| kind_of(sim.scene(), id)),
             gdi: chosen.map(|c| c.gdi),
             gdi_plus: chosen.map(|c| c.gdi_plus),
+            planning_ms: wall_ms,
             ..heap_record(setup, labels)
         };
+        if let Some(t) = &trace {
+            rec.reason = serde_json::to_value(t.reason)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default();
+            rec.global_clutter = t.global_clutter;
+            rec.local_clutter = t.chosen.and_then(|i| t.local_clutter.get(i).copied());
+            rec.area_fraction = t.area_fraction;
+            rec.k = t.k;
+            rec.planning_ms = t.timing.total_ms;
+        }
         match &decision {
             Decision::Grasp(c) => {
                 rec.gdi = Some(c.gdi);
                 rec.gdi_plus = Some(c.gdi_plus);
                 rec.opening_m = Some(c.opening_m);
-                let out = match gripper.execute_grasp(
-                    &mut scene,
-                    &camera,
-                    &GraspCommand::from_candidate(c),
-                ) {
+                let out = match sim.grasp(c) {
                     Ok(out) => Some(out),
                     // A command the robot cannot execute is the planner's failed attempt.
                     Err(SimError::InvalidAction(_)) => None,
@@ -268,44 +294,32 @@ fn try_heap(
                                 .into(),
                             );
                         }
+                        policy.report(&Outcome::from(out));
                     }
-                    None => rec.cause = Some(GraspCause::Invalid.name().into()),
+                    None => {
+                        rec.cause = Some(GraspCause::Invalid.name().into());
+                        policy.report(&Outcome::GraspFailed);
+                    }
                 }
-                let success = rec.success;
-                let o = if success {
-                    Outcome::Grasped {
-                        objects: rec.lifted,
-                    }
-                } else {
-                    Outcome::GraspFailed
-                };
-                picker.report(&o);
-                if success {
+                if rec.success {
                     consecutive_failed = 0
                 } else {
                     consecutive_failed += 1
                 }
             }
             Decision::Push(p) => {
-                rec.clearance_before = target_id.and_then(|t| scene.clearance(t).ok().flatten());
-                let out = gripper
-                    .execute_push(&mut scene, &camera, &PushCommand::from_plan(p))
-                    .map_err(|e| fail(&e))?;
+                rec.clearance_before =
+                    target_id.and_then(|t| sim.scene().clearance(t).ok().flatten());
+                let out = sim.push(p).map_err(|e| fail(&e))?;
                 rec.clearance_after = target_id
                     .filter(|t| !out.lost.contains(t))
-                    .and_then(|t| scene.clearance(t).ok().flatten());
+                    .and_then(|t| sim.scene().clearance(t).ok().flatten());
                 rec.moved = out.moved.len();
                 rec.success = out.any_moved();
                 rec.lost = out.lost.len();
                 rec.robot_s = out.robot_seconds;
                 rec.sim_s = out.sim_seconds;
-                picker.report(&if out.blocked {
-                    Outcome::PushFailed
-                } else {
-                    Outcome::Pushed {
-                        moved: out.any_moved(),
-                    }
-                });
+                policy.report(&Outcome::from(&out));
                 if rec.success {
                     consecutive_failed = 0
                 } else {
@@ -318,14 +332,14 @@ fn try_heap(
         on_step(&StepView {
             frame: &frame,
             decision: &decision,
-            trace: &trace,
+            trace: trace.as_ref(),
             record: &rec,
         });
         records.push(rec);
         if done {
             break;
         }
-        scene.remove_lost();
+        sim.scene_mut().remove_lost();
     }
     Ok(())
 }
@@ -353,9 +367,9 @@ fn kind_of(scene: &Scene, id: ObjectId) -> Option<String> {
 }
 
 /// Objects removed from a heap (lifted) by its records.
-pub fn removed(records: &[TrialRecord]) -> usize {
+pub fn removed<'a>(records: impl IntoIterator<Item = &'a TrialRecord>) -> usize {
     records
-        .iter()
+        .into_iter()
         .map(|r| {
             if r.is_grasp() && r.success {
                 r.lifted
@@ -365,6 +379,3 @@ pub fn removed(records: &[TrialRecord]) -> usize {
         })
         .sum()
 }
-
-/// Re-exported so protocols can build scenes for pictures.
-pub type SimScene = Scene;

@@ -4,6 +4,11 @@
 //! `$DISPICK_FONT` is registered once; without one the plots are drawn without text and a
 //! warning is printed.
 
+use crate::error::{EvalError, Result};
+use crate::protocols::{
+    Experiment, SWEEP_HCT_M, SWEEP_LCT_M, SWEEP_T_GLOBAL, SWEEP_T_LOCAL, Summary, vgn_rows,
+};
+use crate::stats::Metrics;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -39,13 +44,13 @@ fn font(size: u32) -> TextStyle<'static> {
     ("sans-serif", size).into_font().into()
 }
 
-type DrawResult<T> = Result<T, String>;
+type DrawResult<T> = Result<T>;
 
 /// A bar series: its name and one (value, low, high) per group.
 pub type BarSeries<'a> = (&'a str, Vec<(f64, f64, f64)>);
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("plot: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> EvalError {
+    EvalError::Plot(format!("plot: {e:?}"))
 }
 
 /// One bar group per label; each series is a metric with a (value, lo, hi) per label.
@@ -366,4 +371,181 @@ fn cell_label(vals: &[String], x: f64) -> String {
     } else {
         String::new()
     }
+}
+
+/// The plots of experiment `e` into `out` (a PNG per figure).
+pub(crate) fn experiment_plots(e: Experiment, s: &Summary, out: &Path) -> Result<()> {
+    let labels: Vec<String> = s.configs.iter().map(|c| c.config.clone()).collect();
+    let tri = |f: fn(&Metrics) -> &crate::stats::Rate| -> Vec<(f64, f64, f64)> {
+        s.configs
+            .iter()
+            .map(|c| {
+                let r = f(&c.metrics);
+                (100.0 * r.value, 100.0 * r.lo, 100.0 * r.hi)
+            })
+            .collect()
+    };
+    match e {
+        Experiment::Table => {
+            // The paper's simulation results (Table I): GS, MPC, GS_wm per variant.
+            let paper = |label: &str| -> Option<[f64; 3]> {
+                match label {
+                    "baseline" => Some([75.2, 3.7, 71.5]),
+                    "grasp-optim" => Some([77.5, 3.5, 74.0]),
+                    "grasp-optim-adaptive" => Some([80.9, 1.9, 79.0]),
+                    "disperse-grasp" => Some([84.2, 0.4, 83.8]),
+                    _ => None,
+                }
+            };
+            let reference: Vec<Vec<Option<f64>>> = (0..3)
+                .map(|k| labels.iter().map(|l| paper(l).map(|p| p[k])).collect())
+                .collect();
+            bars_with_reference(
+                &out.join("table1.png"),
+                "Table I: GS, MPC and GS_wm (95 % CI); outlines: the paper's simulation",
+                &labels,
+                &[
+                    ("GS %", tri(|m| &m.gs)),
+                    ("MPC %", tri(|m| &m.mpc)),
+                    ("GS_wm %", tri(|m| &m.gs_wm)),
+                ],
+                &reference,
+                "percent",
+            )
+        }
+        Experiment::Singles => bars(
+            &out.join("singles.png"),
+            "Isolated objects: first-grasp success (95 % CI)",
+            &labels,
+            &[("GS %", tri(|m| &m.gs)), ("GS_wm %", tri(|m| &m.gs_wm))],
+            "percent",
+        ),
+        Experiment::KAblation => {
+            let series = bin_series(s, |m| 100.0 * m.gs.value);
+            lines(
+                &out.join("fig6_k_ablation.png"),
+                "Fig. 6: grasp success vs objects in scene (bin centres)",
+                "objects in scene",
+                "GS %",
+                &series,
+            )
+        }
+        Experiment::GdiSweep => {
+            let values = grid(
+                s,
+                &SWEEP_LCT_M,
+                &SWEEP_HCT_M,
+                |x, y| format!("lct{x}-hct{y}"),
+                |m| m.gs.value,
+            );
+            heatmap(
+                &out.join("fig7_gdi_sweep.png"),
+                "Fig. 7: GS % over LCT x HCT",
+                &SWEEP_LCT_M,
+                &SWEEP_HCT_M,
+                &values,
+                "LCT (m)",
+                "HCT (m)",
+            )
+        }
+        Experiment::ThresholdSweep => {
+            let values = grid(
+                s,
+                &SWEEP_T_GLOBAL,
+                &SWEEP_T_LOCAL,
+                |x, y| format!("tg{x}-tl{y}"),
+                |m| m.gs_wm.value,
+            );
+            heatmap(
+                &out.join("threshold_sweep.png"),
+                "Disperse+Grasp: GS_wm % over T_global x T_local",
+                &SWEEP_T_GLOBAL,
+                &SWEEP_T_LOCAL,
+                &values,
+                "T_global",
+                "T_local",
+            )
+        }
+        Experiment::ClutterEffect => {
+            for (file, title, ylab, f) in [
+                (
+                    "fig8_local_clutter.png",
+                    "Fig. 8a: mean local clutter of executed grasps",
+                    "local clutter",
+                    0,
+                ),
+                ("fig8_mpc.png", "Fig. 8b: multi-object picks", "MPC %", 1),
+                ("fig8_gs.png", "Fig. 8c: grasp success", "GS %", 2),
+            ] {
+                let series = bin_series(s, |m| match f {
+                    0 => m.mean_local_clutter.unwrap_or(0.0),
+                    1 => 100.0 * m.mpc.value,
+                    _ => 100.0 * m.gs.value,
+                });
+                lines(&out.join(file), title, "objects in scene", ylab, &series)?;
+            }
+            Ok(())
+        }
+        Experiment::Vgn => {
+            let rows = vgn_rows(s);
+            let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+            let gsr = rows
+                .iter()
+                .map(|r| (r.1.0, r.1.0 - r.1.1, r.1.0 + r.1.1))
+                .collect();
+            let dr = rows
+                .iter()
+                .map(|r| (r.2.0, r.2.0 - r.2.1, r.2.0 + r.2.1))
+                .collect();
+            bars(
+                &out.join("vgn.png"),
+                "VGN protocol: GSR and DR (mean ± std over seeds)",
+                &labels,
+                &[("GSR %", gsr), ("DR %", dr)],
+                "percent",
+            )
+        }
+    }
+}
+
+/// `values[row][col]` of a heat map: the metric of the configuration labelled `label(xs[col],
+/// ys[row])`, NaN when it did not run.
+fn grid(
+    s: &Summary,
+    xs: &[f64],
+    ys: &[f64],
+    label: impl Fn(f64, f64) -> String,
+    metric: impl Fn(&Metrics) -> f64,
+) -> Vec<Vec<f64>> {
+    ys.iter()
+        .map(|&y| {
+            xs.iter()
+                .map(|&x| {
+                    let l = label(x, y);
+                    s.configs
+                        .iter()
+                        .find(|c| c.config == l)
+                        .map_or(f64::NAN, |c| metric(&c.metrics))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// One line per configuration: `y(metrics)` at the centre of each objects-in-scene bin that has
+/// attempts.
+fn bin_series(s: &Summary, y: impl Fn(&Metrics) -> f64) -> Vec<(String, Vec<(f64, f64)>)> {
+    s.configs
+        .iter()
+        .map(|c| {
+            let pts = c
+                .by_objects
+                .iter()
+                .enumerate()
+                .filter(|(_, (_, m))| m.attempts > 0)
+                .map(|(b, (_, m))| (3.0 + 5.0 * b as f64, y(m)))
+                .collect();
+            (c.config.clone(), pts)
+        })
+        .collect()
 }

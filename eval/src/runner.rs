@@ -1,23 +1,30 @@
 //! Runs the heaps of one or more configurations: sharded, resumable, two heaps at a time.
 
-use super::episode::{HeapLabels, HeapSetup, run_heap};
-use super::manifest::Manifest;
-use super::records::{
+use crate::episode::{HeapLabels, HeapSetup, run_heap};
+use crate::error::{EvalError, Result};
+use crate::manifest::Manifest;
+use crate::records::{
     HeapKey, LoadReport, TrialRecord, append_heap, load_checked, load_complete, rewrite,
 };
 use dispick::Picker;
+use dispick::core::Policy;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// A picker factory: `make(heap_seed)`.
-pub type MakePicker = Box<dyn Fn(u64) -> Result<Picker, String> + Send + Sync>;
+/// What [`merge_checked`] skipped in each folder.
+pub type LoadReports = Vec<(PathBuf, LoadReport)>;
 
-/// One configuration of an experiment (a variant, an estimator, a parameter cell).
-pub struct Config {
+/// A policy factory: `make(heap_seed)` builds the fresh policy of one heap (the error is the
+/// factory's message, reported as [`EvalError::Policy`]).
+pub type MakePolicy<P = Picker> = Box<dyn Fn(u64) -> std::result::Result<P, String> + Send + Sync>;
+
+/// One configuration of an experiment (a variant, an estimator, a parameter cell, a user's
+/// policy).
+pub struct Config<P = Picker> {
     /// Label written into the records.
     pub label: String,
-    /// Builds a fresh picker for a heap.
-    pub make: MakePicker,
+    /// Builds a fresh policy for a heap from the heap's seed.
+    pub make: MakePolicy<P>,
     /// Heap set-up.
     pub setup: HeapSetup,
     /// Grasp attempts wanted (or heaps, when `per_heap`).
@@ -28,7 +35,31 @@ pub struct Config {
     pub base_seed: u64,
 }
 
-impl Config {
+impl<P> Config<P> {
+    /// A configuration counting grasp attempts (`trials` of them) on heaps of `base_seed`.
+    pub fn new(
+        label: impl Into<String>,
+        make: impl Fn(u64) -> std::result::Result<P, String> + Send + Sync + 'static,
+        setup: HeapSetup,
+        trials: usize,
+        base_seed: u64,
+    ) -> Self {
+        Config {
+            label: label.into(),
+            make: Box::new(make),
+            setup,
+            trials,
+            per_heap: false,
+            base_seed,
+        }
+    }
+
+    /// Counts `trials` in heaps (rounds) instead of grasp attempts.
+    pub fn per_heap(mut self) -> Self {
+        self.per_heap = true;
+        self
+    }
+
     fn units(&self, recs: &[TrialRecord]) -> usize {
         if self.per_heap {
             1
@@ -52,27 +83,29 @@ impl Shard {
     pub const ALL: Shard = Shard { index: 0, count: 1 };
 
     /// Parses `i/n`.
-    pub fn parse(s: &str) -> Result<Shard, String> {
+    pub fn parse(s: &str) -> Result<Shard> {
         let (i, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("--shard {s:?}: expected i/n"))?;
+            .ok_or_else(|| EvalError::InvalidArgument(format!("--shard {s:?}: expected i/n")))?;
         let index: usize = i
             .trim()
             .parse()
-            .map_err(|_| format!("--shard {s:?}: bad index"))?;
+            .map_err(|_| EvalError::InvalidArgument(format!("--shard {s:?}: bad index")))?;
         let count: usize = n
             .trim()
             .parse()
-            .map_err(|_| format!("--shard {s:?}: bad count"))?;
+            .map_err(|_| EvalError::InvalidArgument(format!("--shard {s:?}: bad count")))?;
         if count == 0 || index >= count {
-            return Err(format!("--shard {s:?}: need 0 <= i < n"));
+            return Err(EvalError::InvalidArgument(format!(
+                "--shard {s:?}: need 0 <= i < n"
+            )));
         }
         Ok(Shard { index, count })
     }
 
     /// `--shard` if given, else Slurm array variables, else a Kubernetes Indexed Job's
     /// `JOB_COMPLETION_INDEX` (with the shard count from `--shard-count`/`DISPICK_SHARDS`).
-    pub fn from_env(arg: Option<&str>) -> Result<Shard, String> {
+    pub fn from_env(arg: Option<&str>) -> Result<Shard> {
         if let Some(a) = arg {
             return Shard::parse(a);
         }
@@ -81,9 +114,13 @@ impl Shard {
             return Shard::parse(&format!("{i}/{n}"));
         }
         if let Some(i) = var("JOB_COMPLETION_INDEX") {
-            let n = var("DISPICK_SHARDS").ok_or(
-                "JOB_COMPLETION_INDEX is set but DISPICK_SHARDS (the number of completions) is not",
-            )?;
+            let n = var("DISPICK_SHARDS").ok_or_else(|| {
+                EvalError::InvalidArgument(
+                    "JOB_COMPLETION_INDEX is set but DISPICK_SHARDS (the number of completions) \
+                     is not"
+                        .into(),
+                )
+            })?;
             return Shard::parse(&format!("{i}/{n}"));
         }
         Ok(Shard::ALL)
@@ -97,26 +134,28 @@ pub const SHARD_MARGIN_ATTEMPTS: usize = 60;
 /// Runs every configuration's heaps of this shard, appending to `out/trials.jsonl`.
 /// `progress(label, attempts_done, attempts_wanted)` is called after each batch.
 #[allow(clippy::too_many_arguments)]
-pub fn run(
+pub fn run<P: Policy + 'static>(
     experiment: &str,
-    configs: &[Config],
+    configs: &[Config<P>],
     shard: Shard,
     out: &Path,
     resume: bool,
     threads: usize,
     mut progress: impl FnMut(&str, usize, usize),
-) -> Result<PathBuf, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+) -> Result<PathBuf> {
+    std::fs::create_dir_all(out).map_err(|e| EvalError::io(out, e))?;
     let path = out.join("trials.jsonl");
     let mut done: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
     if resume {
-        done = load_complete(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        rewrite(&path, &done).map_err(|e| format!("{}: {e}", path.display()))?;
+        done = load_complete(&path)
+            .map_err(|e| EvalError::Records(format!("{}: {e}", path.display())))?;
+        rewrite(&path, &done)
+            .map_err(|e| EvalError::Records(format!("{}: {e}", path.display())))?;
     } else if path.exists() {
-        return Err(format!(
+        return Err(EvalError::Records(format!(
             "{} exists: pass --resume to continue it or choose another --out",
             path.display()
-        ));
+        )));
     }
     let threads = threads.max(1);
     for cfg in configs {
@@ -143,7 +182,7 @@ pub fn run(
                 }
                 heap += step;
             }
-            let results: Vec<Result<Vec<TrialRecord>, String>> = std::thread::scope(|s| {
+            let results: Vec<Result<Vec<TrialRecord>>> = std::thread::scope(|s| {
                 let handles: Vec<_> = batch
                     .iter()
                     .map(|&h| {
@@ -154,22 +193,24 @@ pub fn run(
                                 base_seed,
                                 heap: h,
                             };
-                            let mut picker = (cfg.make)(super::episode::heap_seed(base_seed, h))?;
-                            run_heap(&mut picker, &cfg.setup, &labels, |_| {})
+                            let mut policy = (cfg.make)(dispick_sim::heap_seed(base_seed, h))
+                                .map_err(EvalError::Policy)?;
+                            run_heap(&mut policy, &cfg.setup, &labels, |_| {})
                         })
                     })
                     .collect();
                 handles
                     .into_iter()
                     .map(|h| {
-                        h.join()
-                            .unwrap_or_else(|_| Err("a heap thread panicked".into()))
+                        h.join().unwrap_or_else(|_| {
+                            Err(EvalError::Run("a heap thread panicked".into()))
+                        })
                     })
                     .collect()
             });
             for (h, r) in batch.into_iter().zip(results) {
                 let recs = r?;
-                append_heap(&path, &recs).map_err(|e| format!("{}: {e}", path.display()))?;
+                append_heap(&path, &recs).map_err(|e| EvalError::io(&path, e))?;
                 attempts += cfg.units(&recs);
                 done.insert((cfg.label.clone(), h), recs);
             }
@@ -188,7 +229,7 @@ pub fn first_attempts(
     label: &str,
     trials: usize,
     per_heap: bool,
-) -> Result<Vec<TrialRecord>, String> {
+) -> Result<Vec<TrialRecord>> {
     let mut out = Vec::new();
     let mut attempts = 0usize;
     for (expect, ((c, h), rs)) in heaps.range((label.to_string(), 0)..).enumerate() {
@@ -197,10 +238,10 @@ pub fn first_attempts(
             break;
         }
         if *h != expect {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{label}: heap {expect} is missing (have {h}); the shards do not cover the first \
                  {trials} attempts"
-            ));
+            )));
         }
         if per_heap {
             attempts += 1;
@@ -219,14 +260,18 @@ pub fn first_attempts(
 }
 
 /// Reads and merges the `trials.jsonl` of several run folders (complete heaps, deduplicated).
-pub fn merge_dirs(dirs: &[PathBuf]) -> Result<BTreeMap<HeapKey, Vec<TrialRecord>>, String> {
+pub fn merge_dirs(dirs: &[PathBuf]) -> Result<BTreeMap<HeapKey, Vec<TrialRecord>>> {
     let mut all = BTreeMap::new();
     for d in dirs {
         let p = d.join("trials.jsonl");
         if !p.exists() {
-            return Err(format!("{}: no trials.jsonl", d.display()));
+            return Err(EvalError::Records(format!(
+                "{}: no trials.jsonl",
+                d.display()
+            )));
         }
-        let heaps = load_complete(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let heaps =
+            load_complete(&p).map_err(|e| EvalError::Records(format!("{}: {e}", p.display())))?;
         for (k, v) in heaps {
             all.entry(k).or_insert(v);
         }
@@ -234,41 +279,37 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<BTreeMap<HeapKey, Vec<TrialRecord>
     Ok(all)
 }
 
-/// Reads the `trials.jsonl` of checked shard folders (see [`super::manifest::check_shards`]) and
+/// Reads the `trials.jsonl` of checked shard folders (see [`crate::manifest::check_shards`]) and
 /// merges them. Every record must belong to its folder's run: its experiment, a configuration of
 /// the manifest with that configuration's base seed, and a heap of the folder's shard. A heap
 /// found in two folders is an error. Returns the heaps and what was skipped in each folder.
-#[allow(clippy::type_complexity)]
 pub fn merge_checked(
     shards: &[(PathBuf, Manifest)],
-) -> Result<
-    (
-        BTreeMap<HeapKey, Vec<TrialRecord>>,
-        Vec<(PathBuf, LoadReport)>,
-    ),
-    String,
-> {
+) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReports)> {
     let mut all: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
     let mut from: BTreeMap<HeapKey, usize> = BTreeMap::new();
     let mut reports = Vec::new();
     for (i, (d, m)) in shards.iter().enumerate() {
         let p = d.join("trials.jsonl");
         if !p.exists() {
-            return Err(format!("{}: no trials.jsonl", d.display()));
+            return Err(EvalError::Records(format!(
+                "{}: no trials.jsonl",
+                d.display()
+            )));
         }
         let (heaps, report) = load_checked(&p)?;
         for (k, v) in heaps {
             let r = &v[0];
             let Some(c) = m.config(&r.config) else {
-                return Err(format!(
+                return Err(EvalError::Records(format!(
                     "{}: heap {} of configuration `{}`, which the manifest does not list",
                     p.display(),
                     r.heap,
                     r.config
-                ));
+                )));
             };
             if r.experiment != m.experiment || r.base_seed != c.base_seed {
-                return Err(format!(
+                return Err(EvalError::Records(format!(
                     "{}: heap {} of `{}` is from experiment `{}` with base seed {}, not `{}` with {}",
                     p.display(),
                     r.heap,
@@ -277,25 +318,25 @@ pub fn merge_checked(
                     r.base_seed,
                     m.experiment,
                     c.base_seed
-                ));
+                )));
             }
             if r.heap as usize % m.shard.count != m.shard.index {
-                return Err(format!(
+                return Err(EvalError::Records(format!(
                     "{}: heap {} does not belong to shard {}/{}",
                     p.display(),
                     r.heap,
                     m.shard.index,
                     m.shard.count
-                ));
+                )));
             }
             if let Some(j) = from.insert(k.clone(), i) {
-                return Err(format!(
+                return Err(EvalError::Records(format!(
                     "heap {} of `{}` is in both {} and {}",
                     k.1,
                     k.0,
                     shards[j].0.display(),
                     d.display()
-                ));
+                )));
             }
             all.insert(k, v);
         }

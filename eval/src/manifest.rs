@@ -5,10 +5,11 @@
 //! command, so shards of different runs are never mixed silently.
 //!
 //! The manifest describes the run, not the records: it does not depend on the fields of a
-//! [`super::records::TrialRecord`], and unknown fields are ignored when reading, so later versions
+//! [`crate::records::TrialRecord`], and unknown fields are ignored when reading, so later versions
 //! can add to both.
 
-use super::runner::{Config, Shard};
+use crate::error::{EvalError, Result};
+use crate::runner::{Config, Shard};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -111,36 +112,42 @@ impl Manifest {
     }
 
     /// Reads `dir/manifest.json`; `Ok(None)` when the folder has none.
-    pub fn read(dir: &Path) -> Result<Option<Self>, String> {
+    pub fn read(dir: &Path) -> Result<Option<Self>> {
         let p = dir.join(MANIFEST_FILE);
         if !p.exists() {
             return Ok(None);
         }
         let bytes = dispick::core::read_capped(&p, MAX_MANIFEST_BYTES, "manifest")
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| EvalError::Records(e.to_string()))?;
         let v: serde_json::Value = serde_json::from_slice(&bytes)
-            .map_err(|e| format!("{}: not JSON: {e}", p.display()))?;
+            .map_err(|e| EvalError::Records(format!("{}: not JSON: {e}", p.display())))?;
         match v.get("format").and_then(serde_json::Value::as_u64) {
             Some(f) if f == MANIFEST_FORMAT as u64 => {}
             Some(f) => {
-                return Err(format!(
+                return Err(EvalError::Records(format!(
                     "{}: manifest format {f} is not the {MANIFEST_FORMAT} this dispick reads",
                     p.display()
-                ));
+                )));
             }
-            None => return Err(format!("{}: no manifest `format`", p.display())),
+            None => {
+                return Err(EvalError::Records(format!(
+                    "{}: no manifest `format`",
+                    p.display()
+                )));
+            }
         }
-        serde_json::from_value(v)
-            .map(Some)
-            .map_err(|e| format!("{}: not a dispick manifest: {e}", p.display()))
+        serde_json::from_value(v).map(Some).map_err(|e| {
+            EvalError::Records(format!("{}: not a dispick manifest: {e}", p.display()))
+        })
     }
 
     /// Writes `dir/manifest.json` (temporary file + rename).
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
+    pub fn write(&self, dir: &Path) -> Result<()> {
         let p = dir.join(MANIFEST_FILE);
-        let mut s = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
+        let mut s =
+            serde_json::to_string_pretty(self).map_err(|e| EvalError::Records(e.to_string()))?;
         s.push('\n');
-        crate::output::write_all_or_nothing(&[(p, s.into_bytes())]).map_err(|e| e.one_line())
+        crate::io::write_atomic(&p, s.as_bytes())
     }
 
     /// The fields in which `other` describes a different run (empty when it is the same run;
@@ -197,7 +204,7 @@ impl Manifest {
 
 /// Checks a folder about to be (re)used by `dispick experiment`: with `--resume` its manifest (if
 /// any) must describe the same run and shard; then writes the manifest.
-pub fn prepare_run_dir(dir: &Path, manifest: &Manifest, resume: bool) -> Result<(), String> {
+pub fn prepare_run_dir(dir: &Path, manifest: &Manifest, resume: bool) -> Result<()> {
     if resume && let Some(old) = Manifest::read(dir)? {
         let mut diff = old.differences(manifest);
         if old.shard != manifest.shard {
@@ -207,14 +214,15 @@ pub fn prepare_run_dir(dir: &Path, manifest: &Manifest, resume: bool) -> Result<
             ));
         }
         if !diff.is_empty() {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: --resume of a different run ({}); choose another --out",
                 dir.join(MANIFEST_FILE).display(),
                 diff.join("; ")
-            ));
+            )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| EvalError::Records(format!("{}: {e}", dir.display())))?;
     manifest.write(dir)
 }
 
@@ -232,49 +240,46 @@ pub struct MergeRequest<'a> {
 /// Checks the manifests of merge inputs: same run (experiment, seed, trials, resolution,
 /// configurations, shard count, version), matching the request, each shard exactly once and
 /// every shard present. Returns the common manifest (of shard 0).
-pub fn check_shards(
-    inputs: &[(PathBuf, Manifest)],
-    req: &MergeRequest,
-) -> Result<Manifest, String> {
+pub fn check_shards(inputs: &[(PathBuf, Manifest)], req: &MergeRequest) -> Result<Manifest> {
     let Some((first_dir, first)) = inputs.first() else {
-        return Err("no shard folder given".into());
+        return Err(EvalError::Records("no shard folder given".into()));
     };
     for (dir, m) in inputs {
         let at = dir.join(MANIFEST_FILE);
         if m.experiment != req.experiment {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: the folder holds a `{}` run, not `{}`",
                 at.display(),
                 m.experiment,
                 req.experiment
-            ));
+            )));
         }
         if let Some(s) = req.seed
             && s != m.seed
         {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: the shard was run with --seed {}, not {s}",
                 at.display(),
                 m.seed
-            ));
+            )));
         }
         if let Some(t) = req.trials
             && t != m.trials
         {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: the shard was run with --trials {}, not {t}",
                 at.display(),
                 m.trials
-            ));
+            )));
         }
         let diff = first.differences(m);
         if !diff.is_empty() {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{} and {} are shards of different runs: {}",
                 first_dir.display(),
                 dir.display(),
                 diff.join("; ")
-            ));
+            )));
         }
     }
     let count = first.shard.count;
@@ -282,17 +287,17 @@ pub fn check_shards(
     for (dir, m) in inputs {
         let i = m.shard.index;
         if i >= count {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: shard index {i} is not below the count {count}",
                 dir.join(MANIFEST_FILE).display()
-            ));
+            )));
         }
         if let Some(other) = have[i] {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{} and {} both hold shard {i}/{count}",
                 other.display(),
                 dir.display()
-            ));
+            )));
         }
         have[i] = Some(dir);
     }
@@ -303,7 +308,10 @@ pub fn check_shards(
         .map(|(i, _)| format!("{i}/{count}"))
         .collect();
     if !missing.is_empty() {
-        return Err(format!("shard {} not given", missing.join(", ")));
+        return Err(EvalError::Records(format!(
+            "shard {} not given",
+            missing.join(", ")
+        )));
     }
     let mut common = first.clone();
     common.shard = ShardEntry { index: 0, count: 1 };
@@ -348,28 +356,36 @@ mod tests {
         let ok = vec![(d("a"), m(0, 2, 11)), (d("b"), m(1, 2, 11))];
         assert_eq!(check_shards(&ok, &req(None)).unwrap().seed, 11);
         let e = check_shards(&ok, &req(Some(12))).unwrap_err();
-        assert!(e.contains("--seed 11, not 12"), "{e}");
+        assert!(e.to_string().contains("--seed 11, not 12"), "{e}");
         let vgn = MergeRequest {
             experiment: "vgn",
             ..req(None)
         };
-        assert!(check_shards(&ok, &vgn).unwrap_err().contains("not `vgn`"));
+        assert!(
+            check_shards(&ok, &vgn)
+                .unwrap_err()
+                .to_string()
+                .contains("not `vgn`")
+        );
         let twice = vec![(d("a"), m(0, 2, 11)), (d("a2"), m(0, 2, 11))];
         assert!(
             check_shards(&twice, &req(None))
                 .unwrap_err()
+                .to_string()
                 .contains("both hold shard 0/2")
         );
         let missing = vec![(d("a"), m(0, 3, 11)), (d("b"), m(1, 3, 11))];
         assert!(
             check_shards(&missing, &req(None))
                 .unwrap_err()
+                .to_string()
                 .contains("shard 2/3 not given")
         );
         let mixed = vec![(d("a"), m(0, 2, 11)), (d("b"), m(1, 2, 12))];
         assert!(
             check_shards(&mixed, &req(None))
                 .unwrap_err()
+                .to_string()
                 .contains("seed 11 vs 12")
         );
     }
@@ -384,7 +400,12 @@ mod tests {
         assert_eq!(Manifest::read(&dir).unwrap().unwrap().seed, 3);
         v["format"] = 2.into();
         std::fs::write(dir.join(MANIFEST_FILE), v.to_string()).unwrap();
-        assert!(Manifest::read(&dir).unwrap_err().contains("format 2"));
+        assert!(
+            Manifest::read(&dir)
+                .unwrap_err()
+                .to_string()
+                .contains("format 2")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,9 +1,8 @@
 //! `dispick demo`: one simulated heap cleared by Disperse+Grasp, with a picture per step.
 
-use super::episode::{HeapLabels, HeapSetup, Protocol, removed, run_heap};
-use super::stats::metrics;
 use dispick::core::Decision;
 use dispick::{Picker, Variant};
+use dispick_eval::{HeapLabels, HeapSetup, Protocol, metrics, removed, run_heap};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
@@ -44,8 +43,9 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     let mut picker = Picker::variant(variant, a.seed).map_err(|e| e.to_string())?;
     let setup = HeapSetup {
         protocol: Protocol::Paper,
-        objects: Some(a.objects),
+        objects: Some((a.objects, a.objects)),
         resolution: (640, 480),
+        ..HeapSetup::default()
     };
     let labels = HeapLabels {
         experiment: "demo".into(),
@@ -98,17 +98,22 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
             ),
             Decision::Done => "done: workspace empty".into(),
         };
+        let reason = s
+            .trace
+            .map_or_else(|| "-".to_string(), |t| format!("{:?}", t.reason));
         let line = format!(
-            "step {:>2}: {:>2} objects, clutter {:.2}, {:?}: {what} ({:.0} ms planning)",
+            "step {:>2}: {:>2} objects, clutter {:.2}, {reason}: {what} ({:.0} ms planning)",
             r.action_index + 1,
             r.objects_before,
             r.global_clutter.unwrap_or(f64::NAN),
-            s.trace.reason,
             r.planning_ms
         );
         bar.suspend(|| eprintln!("{line}"));
         bar.inc(1);
-        let pic = crate::overlay::render(s.frame, s.decision, s.trace, 5);
+        let pic = match s.trace {
+            Some(trace) => crate::overlay::render(s.frame, s.decision, trace, 5),
+            None => s.frame.rgb().clone(),
+        };
         let path = a.out.join(format!("step_{:02}.png", r.action_index + 1));
         if let Err(e) = pic.save(&path) {
             picture_error.get_or_insert(format!("{}: {e}", path.display()));
@@ -119,7 +124,8 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
         if let Err(e) = s.frame.rgb().save(&scene) {
             picture_error.get_or_insert(format!("{}: {e}", scene.display()));
         }
-    })?;
+    })
+    .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     if let Some(e) = picture_error {
         return Err(e);

@@ -1,5 +1,6 @@
 //! One line of `trials.jsonl` per executed action, heap-atomic appends and resumption.
 
+use crate::error::{EvalError, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Read, Write};
@@ -137,13 +138,12 @@ pub struct LoadReport {
 /// line that is not a record — garbage in the middle of the file, a line longer than
 /// [`MAX_LINE_BYTES`] — is an error naming the file and line. Records may carry fields this
 /// version does not know (they are ignored). A missing file is an empty run.
-pub fn load_checked(
-    path: &Path,
-) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport), String> {
+pub fn load_checked(path: &Path) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport)> {
     if !path.exists() {
         return Ok((BTreeMap::new(), LoadReport::default()));
     }
-    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let f = std::fs::File::open(path)
+        .map_err(|e| EvalError::Records(format!("{}: {e}", path.display())))?;
     parse_trials(std::io::BufReader::new(f), path)
 }
 
@@ -151,7 +151,7 @@ pub fn load_checked(
 pub fn parse_trials(
     mut reader: impl BufRead,
     path: &Path,
-) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport), String> {
+) -> Result<(BTreeMap<HeapKey, Vec<TrialRecord>>, LoadReport)> {
     let mut by_heap: BTreeMap<HeapKey, Vec<TrialRecord>> = BTreeMap::new();
     let mut report = LoadReport::default();
     let at = |n: usize| format!("{}:{n}", path.display());
@@ -162,17 +162,17 @@ pub fn parse_trials(
         let got = (&mut reader)
             .take(MAX_LINE_BYTES as u64 + 1)
             .read_until(b'\n', &mut line)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| EvalError::Records(format!("{}: {e}", path.display())))?;
         if got == 0 {
             break;
         }
         n += 1;
         let complete = line.last() == Some(&b'\n');
         if !complete && line.len() > MAX_LINE_BYTES {
-            return Err(format!(
+            return Err(EvalError::Records(format!(
                 "{}: line longer than {MAX_LINE_BYTES} bytes",
                 at(n)
-            ));
+            )));
         }
         let text = String::from_utf8_lossy(&line);
         let text = text.trim();
@@ -193,7 +193,10 @@ pub fn parse_trials(
                 report.torn_last_line = true;
             }
             Err(e) => {
-                return Err(format!("{}: not a trial record: {e}", at(n)));
+                return Err(EvalError::Records(format!(
+                    "{}: not a trial record: {e}",
+                    at(n)
+                )));
             }
         }
     }
@@ -220,7 +223,7 @@ pub fn load_complete(path: &Path) -> std::io::Result<BTreeMap<HeapKey, Vec<Trial
 }
 
 /// Rewrites `path` with exactly these heaps (in key order), atomically (see
-/// [`crate::output`]: a symbolic link is followed, not replaced).
+/// [`crate::io::write_atomic`]: a symbolic link is followed, not replaced).
 pub fn rewrite(path: &Path, heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>) -> std::io::Result<()> {
     let mut buf = Vec::new();
     for rs in heaps.values() {
@@ -229,6 +232,5 @@ pub fn rewrite(path: &Path, heaps: &BTreeMap<HeapKey, Vec<TrialRecord>>) -> std:
             buf.push(b'\n');
         }
     }
-    crate::output::write_all_or_nothing(&[(path.to_path_buf(), buf)])
-        .map_err(|e| std::io::Error::other(e.one_line()))
+    crate::io::write_atomic(path, &buf).map_err(|e| std::io::Error::other(e.to_string()))
 }
