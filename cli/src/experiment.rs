@@ -62,11 +62,13 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         ..Default::default()
     };
     let config = match &a.config {
-        Some(p) => Some(ParamFile {
-            name: p.display().to_string(),
-            text: dispick::core::read_text_capped(p, "parameter file")
-                .map_err(|e| e.to_string())?,
-        }),
+        Some(p) => Some(
+            ParamFile::parse(
+                p.display().to_string(),
+                dispick::core::read_text_capped(p, "parameter file").map_err(|e| e.to_string())?,
+            )
+            .map_err(|e| e.to_string())?,
+        ),
         None => None,
     };
     let spec = RunSpec {

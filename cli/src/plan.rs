@@ -367,10 +367,6 @@ pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
     })
 }
 
-/// The parameters a variant starts from: the same as [`Picker::variant`] (the test
-/// `background_file_and_config_overrides` checks that an empty params.toml changes nothing).
-pub use dispick::config::variant_params;
-
 /// Builds the picker of `variant`, with the overrides of a `params.toml` when given.
 pub fn build_picker(variant: Variant, seed: u64, config: Option<&Path>) -> CliResult<Picker> {
     let Some(path) = config else {
@@ -532,37 +528,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn empty_config_is_the_variant_itself() {
-        use dispick::core::{DepthImage, RgbImage};
-        let (w, h) = (160u32, 120u32);
-        let k = CameraIntrinsics::new(150.0, 150.0, 79.5, 59.5, w, h).unwrap();
-        let mut z = vec![0.6f32; (w * h) as usize];
-        for v in 40..80 {
-            for u in 50..90 {
-                z[(v * w + u) as usize] = if u < 70 { 0.55 } else { 0.57 };
-            }
-        }
-        let rgb = RgbImage::from_fn(w, h, |u, v| image::Rgb([(u * 3) as u8, (v * 2) as u8, 90]));
-        let frame = RgbdFrame::new(rgb, DepthImage::from_metres(w, h, z).unwrap(), k)
-            .unwrap()
-            .with_background(Background::Constant(0.6))
-            .unwrap();
-        let cfg = std::env::temp_dir().join(format!("dispick-empty-{}.toml", std::process::id()));
-        std::fs::write(&cfg, "").unwrap();
-        for v in Variant::ALL {
-            let mut a = Picker::variant(v, 5).unwrap();
-            let mut b = build_picker(v, 5, Some(&cfg)).unwrap();
-            let (da, ta) = a.decide_traced(&frame).unwrap();
-            let (db, tb) = b.decide_traced(&frame).unwrap();
-            assert_eq!(da.kind(), db.kind(), "{v}");
-            assert_eq!(ta.candidates, tb.candidates, "{v}");
-            assert_eq!((ta.k, ta.reason), (tb.k, tb.reason), "{v}");
-            assert_eq!(a.params(), b.params(), "{v}");
-        }
-        std::fs::remove_file(&cfg).unwrap();
-    }
-
-    #[test]
     fn workspace_parsing() {
         assert_eq!(
             parse_workspace("1, 2,30,40", 64, 48).unwrap(),
@@ -572,30 +537,5 @@ mod tests {
             let e = parse_workspace(bad, 64, 48).unwrap_err();
             assert!(e.one_line().starts_with("--workspace"), "{e}");
         }
-    }
-
-    #[test]
-    fn config_overrides_merge_into_the_variant_defaults() {
-        use dispick::PolicyParams;
-        use dispick::config::override_params;
-        use dispick::grasp::GdiParams;
-        let (gdi0, _, _) = variant_params(Variant::Baseline);
-        let user: toml::Value = toml::from_str(
-            "hct_m = 0.03\nlct = { pixels = 18.0 }\ngripper = { max_opening_m = 0.1 }",
-        )
-        .unwrap();
-        let g: GdiParams = override_params(&gdi0, Some(&user), "gdi").unwrap();
-        assert_eq!(g.hct_m, 0.03);
-        assert_eq!(g.lct, dispick::grasp::Lct::Pixels(18.0));
-        assert_eq!(g.gripper.max_opening_m, 0.1);
-        assert_eq!(g.gripper.finger_width_m, gdi0.gripper.finger_width_m);
-        // Baseline's own values survive (fixed k, six angles).
-        assert_eq!(g.k_policy, gdi0.k_policy);
-        assert_eq!(g.angle_mode, gdi0.angle_mode);
-        let typo: toml::Value = toml::from_str("hct = 0.03").unwrap();
-        let e = override_params(&gdi0, Some(&typo), "gdi").unwrap_err();
-        assert!(e.contains("gdi.hct"), "{e}");
-        let wrong: toml::Value = toml::from_str("top_n = \"three\"").unwrap();
-        assert!(override_params(&PolicyParams::default(), Some(&wrong), "policy").is_err());
     }
 }

@@ -29,9 +29,15 @@ pub const MAX_POLICY_COUNT: usize = 1_000;
 /// Largest median radius in `[gdi]` (`center_depth_radius`, `free_median_radius`), pixels.
 pub const MAX_RADIUS_PX: u32 = 100;
 
-/// The parameters a variant starts from: the same as [`Picker::variant`] (the test
-/// `background_file_and_config_overrides` checks that an empty params.toml changes nothing).
+/// The parameters a variant starts from, the ones [`Picker::variant`] builds it with
+/// ([`PickerConfig::preset`]`(v).params()` without the singulating push).
 pub fn variant_params(v: Variant) -> (GdiParams, PolicyParams, PushParams) {
+    let p = preset_params(v);
+    (p.gdi, p.policy, p.push)
+}
+
+/// The presets: the one place the variants' parameters are written down.
+fn preset_params(v: Variant) -> PickerParams {
     let gdi = match v {
         Variant::Baseline => GdiParams::baseline(),
         Variant::GraspOptim => GdiParams {
@@ -47,7 +53,198 @@ pub fn variant_params(v: Variant) -> (GdiParams, PolicyParams, PushParams) {
         Variant::DisperseGraspPlus => PolicyParams::improved(),
         _ => PolicyParams::grasp_only(),
     };
-    (gdi, policy, PushParams::default())
+    PickerParams {
+        variant: v,
+        gdi,
+        policy,
+        push: PushParams::default(),
+        singulate: crate::push::SingulateParams::default(),
+    }
+}
+
+/// Every parameter of a picker built from a [`PickerConfig`]: the preset's with the overrides
+/// merged in and checked.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PickerParams {
+    /// The variant (which components: the k estimator, the push planner).
+    pub variant: Variant,
+    /// The GDI grasp planner.
+    pub gdi: GdiParams,
+    /// The decision rule.
+    pub policy: PolicyParams,
+    /// The freest-point push (every variant but Disperse+Grasp+).
+    pub push: PushParams,
+    /// The singulating push (Disperse+Grasp+).
+    pub singulate: crate::push::SingulateParams,
+}
+
+/// Partial overrides of a preset's parameters: the tables of a parameter file (`[gdi]`,
+/// `[policy]`, `[push]`, `[singulate]`), each holding only the keys it changes.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Overrides {
+    /// Keys of [`GdiParams`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gdi: Option<toml::Table>,
+    /// Keys of [`PolicyParams`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy: Option<toml::Table>,
+    /// Keys of [`PushParams`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub push: Option<toml::Table>,
+    /// Keys of [`crate::push::SingulateParams`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub singulate: Option<toml::Table>,
+}
+
+/// The table names an [`Overrides`] document may hold.
+const TABLES: [&str; 4] = ["gdi", "policy", "push", "singulate"];
+
+impl Overrides {
+    /// The tables of a parameter file's text. Errors (one line, the caller adds the file): not
+    /// TOML, a table other than the four, a table that is not a table.
+    pub fn from_toml_str(text: &str) -> Result<Self, String> {
+        let doc: toml::Table =
+            toml::from_str(text).map_err(|e| format!("not TOML: {}", e.message()))?;
+        Self::from_table(&doc)
+    }
+
+    /// The tables of a parsed document (for example one built from a Python dict).
+    pub fn from_table(doc: &toml::Table) -> Result<Self, String> {
+        if let Some(k) = doc.keys().find(|k| !TABLES.contains(&k.as_str())) {
+            return Err(format!(
+                "unknown table [{k}] (expected [gdi], [policy], [push], [singulate])"
+            ));
+        }
+        let table = |name: &str| -> Result<Option<toml::Table>, String> {
+            match doc.get(name) {
+                None => Ok(None),
+                Some(toml::Value::Table(t)) => Ok(Some(t.clone())),
+                Some(_) => Err(format!("`{name}` must be a table")),
+            }
+        };
+        Ok(Overrides {
+            gdi: table("gdi")?,
+            policy: table("policy")?,
+            push: table("push")?,
+            singulate: table("singulate")?,
+        })
+    }
+
+    /// True when nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        self == &Overrides::default()
+    }
+}
+
+/// What a picker is: a preset (one of the paper's variants, or the project's improved one) and
+/// optional overrides of its GDI, policy and push parameters. `dispick plan --config`, every
+/// `dispick experiment` and the Python package build pickers from it; [`Picker::variant`] is
+/// `PickerConfig::preset(v).build(seed)`.
+///
+/// Serde: `variant = "disperse-grasp"` and the override tables, e.g. in TOML
+///
+/// ```
+/// use dispick::config::PickerConfig;
+///
+/// let c: PickerConfig = toml::from_str("variant = \"grasp-optim\"\n[policy]\ntop_n = 3\n").unwrap();
+/// let p = c.params()?;
+/// assert_eq!((p.policy.top_n, p.variant.name()), (3, "grasp-optim"));
+/// assert_eq!(c.build(7)?.params().top_n, 3);
+/// let back: PickerConfig = toml::from_str(&toml::to_string(&c).unwrap()).unwrap();
+/// assert_eq!(back, c);
+/// # Ok::<(), String>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PickerConfig {
+    /// The preset.
+    pub variant: Variant,
+    /// Keys of [`GdiParams`] that differ from the preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gdi: Option<toml::Table>,
+    /// Keys of [`PolicyParams`] that differ from the preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy: Option<toml::Table>,
+    /// Keys of [`PushParams`] that differ from the preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub push: Option<toml::Table>,
+    /// Keys of [`crate::push::SingulateParams`] that differ from the preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub singulate: Option<toml::Table>,
+}
+
+impl PickerConfig {
+    /// Variant `v` as [`Picker::variant`] builds it.
+    pub fn preset(v: Variant) -> Self {
+        PickerConfig {
+            variant: v,
+            gdi: None,
+            policy: None,
+            push: None,
+            singulate: None,
+        }
+    }
+
+    /// The five presets, in [`Variant::ALL`] order.
+    pub fn presets() -> [PickerConfig; 5] {
+        Variant::ALL.map(PickerConfig::preset)
+    }
+
+    /// Variant `v` with the overrides of a parameter file.
+    pub fn with_overrides(v: Variant, o: &Overrides) -> Self {
+        PickerConfig {
+            variant: v,
+            gdi: o.gdi.clone(),
+            policy: o.policy.clone(),
+            push: o.push.clone(),
+            singulate: o.singulate.clone(),
+        }
+    }
+
+    /// The preset's parameters with the overrides merged in: unknown keys, wrong types and
+    /// values outside the bounds of [`check_params`] are errors naming the table and key.
+    pub fn params(&self) -> Result<PickerParams, String> {
+        let p0 = preset_params(self.variant);
+        let value = |t: &Option<toml::Table>| t.clone().map(toml::Value::Table);
+        let gdi: GdiParams = override_params(&p0.gdi, value(&self.gdi).as_ref(), "gdi")?;
+        let policy: PolicyParams =
+            override_params(&p0.policy, value(&self.policy).as_ref(), "policy")?;
+        let push: PushParams = override_params(&p0.push, value(&self.push).as_ref(), "push")?;
+        check_params(&gdi, &policy, &push)?;
+        let singulate: crate::push::SingulateParams =
+            override_params(&p0.singulate, value(&self.singulate).as_ref(), "singulate")?;
+        Ok(PickerParams {
+            variant: self.variant,
+            gdi,
+            policy,
+            push,
+            singulate,
+        })
+    }
+
+    /// The picker, every random choice seeded from `seed`. Errors: those of
+    /// [`PickerConfig::params`] and values the components reject (prefixed with the table).
+    pub fn build(&self, seed: u64) -> Result<Picker, String> {
+        let p = self.params()?;
+        let planner = GdiPlanner::new(p.gdi).map_err(|e| format!("[gdi]: {e}"))?;
+        let pusher = FreestPointPush::new(p.push).map_err(|e| format!("[push]: {e}"))?;
+        let b = Picker::builder()
+            .seed(seed)
+            .grasp_planner(planner)
+            .push_planner(pusher)
+            .policy(p.policy);
+        let b = match p.variant {
+            Variant::Baseline | Variant::GraspOptim => {
+                b.estimator(crate::kestimate::KEstimator::naive(10))
+            }
+            Variant::GraspOptimAdaptive | Variant::DisperseGrasp => b,
+            Variant::DisperseGraspPlus => b.push_planner(
+                crate::push::SingulatingPush::new(p.singulate)
+                    .map_err(|e| format!("[singulate]: {e}"))?,
+            ),
+        };
+        b.build().map_err(|e| format!("[policy]: {e}"))
+    }
 }
 
 /// Overlays `user` onto `base` (both TOML values of the same parameter struct). Tables are merged
@@ -104,49 +301,12 @@ where
 /// [`check_params`] are errors (one-line messages naming the table and key; the caller adds the
 /// file).
 pub fn picker_from_toml_str(variant: Variant, seed: u64, text: &str) -> Result<Picker, String> {
-    let doc: toml::Table =
-        toml::from_str(text).map_err(|e| format!("not TOML: {}", e.message()))?;
-    picker_from_table(variant, seed, &doc)
+    PickerConfig::with_overrides(variant, &Overrides::from_toml_str(text)?).build(seed)
 }
 
 /// [`picker_from_toml_str`] on a parsed document (for example one built from a Python dict).
 pub fn picker_from_table(variant: Variant, seed: u64, doc: &toml::Table) -> Result<Picker, String> {
-    if let Some(k) = doc
-        .keys()
-        .find(|k| !["gdi", "policy", "push", "singulate"].contains(&k.as_str()))
-    {
-        return Err(format!(
-            "unknown table [{k}] (expected [gdi], [policy], [push], [singulate])"
-        ));
-    }
-    let (gdi0, policy0, push0) = variant_params(variant);
-    let gdi: GdiParams = override_params(&gdi0, doc.get("gdi"), "gdi")?;
-    let policy: PolicyParams = override_params(&policy0, doc.get("policy"), "policy")?;
-    let push: PushParams = override_params(&push0, doc.get("push"), "push")?;
-    check_params(&gdi, &policy, &push)?;
-    let singulate: crate::push::SingulateParams = override_params(
-        &crate::push::SingulateParams::default(),
-        doc.get("singulate"),
-        "singulate",
-    )?;
-    let planner = GdiPlanner::new(gdi).map_err(|e| format!("[gdi]: {e}"))?;
-    let pusher = FreestPointPush::new(push).map_err(|e| format!("[push]: {e}"))?;
-    let b = Picker::builder()
-        .seed(seed)
-        .grasp_planner(planner)
-        .push_planner(pusher)
-        .policy(policy);
-    let b = match variant {
-        Variant::Baseline | Variant::GraspOptim => {
-            b.estimator(crate::kestimate::KEstimator::naive(10))
-        }
-        Variant::GraspOptimAdaptive | Variant::DisperseGrasp => b,
-        Variant::DisperseGraspPlus => b.push_planner(
-            crate::push::SingulatingPush::new(singulate)
-                .map_err(|e| format!("[singulate]: {e}"))?,
-        ),
-    };
-    b.build().map_err(|e| format!("[policy]: {e}"))
+    PickerConfig::with_overrides(variant, &Overrides::from_table(doc)?).build(seed)
 }
 
 fn at_most(key: &str, v: usize, max: usize) -> Result<(), String> {
@@ -216,4 +376,77 @@ pub fn check_params(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_overrides_merge_into_the_variant_defaults() {
+        let (gdi0, _, _) = variant_params(Variant::Baseline);
+        let user: toml::Value = toml::from_str(
+            "hct_m = 0.03\nlct = { pixels = 18.0 }\ngripper = { max_opening_m = 0.1 }",
+        )
+        .unwrap();
+        let g: GdiParams = override_params(&gdi0, Some(&user), "gdi").unwrap();
+        assert_eq!(g.hct_m, 0.03);
+        assert_eq!(g.lct, crate::grasp::Lct::Pixels(18.0));
+        assert_eq!(g.gripper.max_opening_m, 0.1);
+        assert_eq!(g.gripper.finger_width_m, gdi0.gripper.finger_width_m);
+        // Baseline's own values survive (fixed k, six angles).
+        assert_eq!(g.k_policy, gdi0.k_policy);
+        assert_eq!(g.angle_mode, gdi0.angle_mode);
+        let typo: toml::Value = toml::from_str("hct = 0.03").unwrap();
+        let e = override_params(&gdi0, Some(&typo), "gdi").unwrap_err();
+        assert!(e.contains("gdi.hct"), "{e}");
+        let wrong: toml::Value = toml::from_str("top_n = \"three\"").unwrap();
+        assert!(override_params(&PolicyParams::default(), Some(&wrong), "policy").is_err());
+    }
+
+    #[test]
+    fn presets_are_the_paper_variants() {
+        let p = |v| PickerConfig::preset(v).params().unwrap();
+        assert_eq!(p(Variant::Baseline).gdi, GdiParams::baseline());
+        assert_eq!(p(Variant::GraspOptim).gdi.k_policy, KPolicy::Fixed(10));
+        assert_eq!(
+            p(Variant::GraspOptimAdaptive).gdi,
+            crate::grasp_optim_params()
+        );
+        assert_eq!(p(Variant::Baseline).policy, PolicyParams::grasp_only());
+        assert_eq!(p(Variant::DisperseGrasp).policy, PolicyParams::default());
+        assert_eq!(
+            p(Variant::DisperseGraspPlus).policy,
+            PolicyParams::improved()
+        );
+        // The parameter round trip through TOML loses nothing.
+        for v in Variant::ALL {
+            assert_eq!(p(v), preset_params(v), "{v}");
+            let built = PickerConfig::preset(v).build(1).unwrap();
+            assert_eq!(built.params(), &preset_params(v).policy, "{v}");
+        }
+    }
+
+    #[test]
+    fn configs_read_and_refuse() {
+        let o = Overrides::from_toml_str("[policy]\ntop_n = 3\n[singulate]\n").unwrap();
+        let c = PickerConfig::with_overrides(Variant::DisperseGraspPlus, &o);
+        assert_eq!(c.params().unwrap().policy.top_n, 3);
+        assert!(Overrides::from_toml_str("").unwrap().is_empty());
+        let e = Overrides::from_toml_str("[gdj]\nx = 1").unwrap_err();
+        assert!(e.contains("unknown table [gdj]"), "{e}");
+        let e = Overrides::from_toml_str("gdi = 3").unwrap_err();
+        assert!(e.contains("`gdi` must be a table"), "{e}");
+        let e = PickerConfig::with_overrides(
+            Variant::DisperseGrasp,
+            &Overrides::from_toml_str("[policy]\nt_global = -1.0").unwrap(),
+        )
+        .build(0)
+        .unwrap_err();
+        assert!(e.contains("policy.t_global"), "{e}");
+        let bad: Result<PickerConfig, _> = toml::from_str("variant = \"nope\"");
+        assert!(bad.is_err());
+        let extra: Result<PickerConfig, _> = toml::from_str("variant = \"baseline\"\n[gdx]\n");
+        assert!(extra.is_err());
+    }
 }

@@ -380,38 +380,13 @@ impl Picker {
         }
     }
 
-    /// The paper's variant `v` with the project's default (calibrated where calibrated) parameters.
+    /// The paper's variant `v` with the project's default (calibrated where calibrated)
+    /// parameters: [`crate::config::PickerConfig::preset`]`(v).build(seed)`, where the presets
+    /// are written down.
     pub fn variant(v: Variant, seed: u64) -> Result<Picker> {
-        use dispick_grasp::{GdiParams, GdiPlanner, KPolicy};
-        let b = Picker::builder().seed(seed);
-        let optim_fixed = GdiParams {
-            k_policy: KPolicy::Fixed(10),
-            ..grasp_optim_params()
-        };
-        match v {
-            Variant::Baseline => b
-                .grasp_planner(GdiPlanner::new(GdiParams::baseline())?)
-                .estimator(dispick_kestimate::KEstimator::naive(10))
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::GraspOptim => b
-                .grasp_planner(GdiPlanner::new(optim_fixed)?)
-                .estimator(dispick_kestimate::KEstimator::naive(10))
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::GraspOptimAdaptive => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::DisperseGrasp => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .build(),
-            Variant::DisperseGraspPlus => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .push_planner(dispick_push::SingulatingPush::new(Default::default())?)
-                .policy(PolicyParams::improved())
-                .build(),
-        }
+        crate::config::PickerConfig::preset(v)
+            .build(seed)
+            .map_err(Error::InvalidParameter)
     }
 
     /// The decision-rule parameters.

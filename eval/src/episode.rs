@@ -128,8 +128,9 @@ fn as_picker<P: Policy + 'static>(policy: &mut P) -> Option<&mut Picker> {
 /// heap with an `error` record carrying the message, after the actions that completed: it is
 /// deterministic, so the heap replays identically, and the metrics skip it.
 ///
-/// Errors: [`EvalError::Sim`] when the camera resolution is invalid is logged the same way;
-/// `Err` only when a heap produced no record at all.
+/// A set-up the simulator refuses (a resolution below its minimum, an object set without the
+/// kinds asked for) is logged the same way, as the heap's only record. `Err`
+/// ([`EvalError::Run`]) only when a heap produced no record at all.
 pub fn run_heap<P: Policy + 'static>(
     policy: &mut P,
     setup: &HeapSetup,

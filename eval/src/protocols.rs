@@ -9,6 +9,7 @@ use crate::plots;
 use crate::records::{HeapKey, TrialRecord};
 use crate::runner::{Config, first_attempts};
 use crate::stats::{Metrics, metrics};
+use dispick::config::{Overrides, PickerConfig};
 use dispick::grasp::{GdiParams, GdiPlanner, KPolicy, Lct};
 use dispick::kestimate::{KEstimator, KModel};
 use dispick::{Picker, PolicyParams, Variant};
@@ -76,19 +77,35 @@ pub const SWEEP_T_LOCAL: [f64; 3] = [3.5, 4.5, 5.5];
 pub const VGN_SEEDS: u64 = 5;
 
 /// A parameter file (`params.toml`, the tables `dispick plan --config` reads) applied to the
-/// variants of an experiment: its name (for messages) and its text.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// variants of an experiment: its name (for messages), its text (kept in the manifest) and its
+/// tables.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ParamFile {
     /// Where it came from (a path), the prefix of its error messages.
     pub name: String,
     /// The TOML text.
     pub text: String,
+    /// Its override tables.
+    pub overrides: Overrides,
 }
 
 impl ParamFile {
-    /// Variant `v` with this file's overrides.
+    /// Parses `text`; errors (not TOML, unknown tables) name the file.
+    pub fn parse(name: impl Into<String>, text: impl Into<String>) -> Result<Self> {
+        let (name, text) = (name.into(), text.into());
+        let overrides = Overrides::from_toml_str(&text)
+            .map_err(|m| EvalError::InvalidArgument(format!("{name}: {m}")))?;
+        Ok(ParamFile {
+            name,
+            text,
+            overrides,
+        })
+    }
+
+    /// Variant `v` with this file's overrides (errors name the file, the table and the key).
     pub fn picker(&self, v: Variant, seed: u64) -> std::result::Result<Picker, String> {
-        dispick::config::picker_from_toml_str(v, seed, &self.text)
+        PickerConfig::with_overrides(v, &self.overrides)
+            .build(seed)
             .map_err(|m| format!("{}: {m}", self.name))
     }
 }
