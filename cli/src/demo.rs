@@ -12,9 +12,13 @@ pub struct DemoArgs {
     /// Seed of the heap and of every decision.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Number of objects in the heap.
-    #[arg(long, default_value_t = 12)]
-    pub objects: usize,
+    /// Number of objects in the heap, or a folder to draw them from (URDF files, or OBJ files
+    /// with an objects.toml; 12 of them unless `--objects-per-heap` says otherwise).
+    #[arg(long, default_value = "12")]
+    pub objects: String,
+    /// Objects in the heap, `A..B` inclusive (drawn from the seed), instead of a count.
+    #[arg(long, value_parser = crate::limits::parse_objects_per_heap)]
+    pub objects_per_heap: Option<(usize, usize)>,
     /// Folder for the per-step pictures.
     #[arg(long, default_value = "dispick-demo")]
     pub out: PathBuf,
@@ -36,17 +40,28 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
             names.join(", ")
         )
     })?;
-    if a.objects == 0 || a.objects > 30 {
-        return Err(format!("--objects {}: expected 1..=30", a.objects));
-    }
+    let (count, library) = match a.objects.trim().parse::<usize>() {
+        Ok(n) if n == 0 || n > 30 => return Err(format!("--objects {n}: expected 1..=30")),
+        Ok(n) => (n, None),
+        Err(_) => (
+            12,
+            Some(crate::limits::load_objects(std::path::Path::new(
+                &a.objects,
+            ))?),
+        ),
+    };
+    let range = a.objects_per_heap.unwrap_or((count, count));
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let mut picker = Picker::variant(variant, a.seed).map_err(|e| e.to_string())?;
-    let setup = HeapSetup {
+    let mut setup = HeapSetup {
         protocol: Protocol::Paper,
-        objects: Some((a.objects, a.objects)),
+        objects: Some(range),
         resolution: (640, 480),
         ..HeapSetup::default()
     };
+    if let Some(l) = library {
+        setup.library = l;
+    }
     let labels = HeapLabels {
         experiment: "demo".into(),
         config: variant.name().into(),
@@ -56,7 +71,7 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new((3 * a.objects) as u64)
+        ProgressBar::new((3 * range.1) as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} actions {msg}")

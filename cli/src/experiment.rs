@@ -48,6 +48,14 @@ pub struct ExperimentArgs {
     /// variant of the table, clutter-effect and vgn experiments.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The object set heaps are drawn from: a folder of URDF files (or OBJ files with an
+    /// objects.toml); default the built-in YCB-like library.
+    #[arg(long)]
+    pub objects: Option<PathBuf>,
+    /// Objects per heap, `A..B` inclusive (default: the protocol's, 10..20 for the paper's, 5 for
+    /// VGN; singles always one).
+    #[arg(long, value_parser = crate::limits::parse_objects_per_heap)]
+    pub objects_per_heap: Option<(usize, usize)>,
 }
 
 /// Runs an experiment (this shard) and, for a whole run, writes its summary, table and plots.
@@ -57,10 +65,14 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         return Err("--trials must be at least 1".into());
     }
     let shard = Shard::from_env(a.shard.as_deref()).map_err(|e| e.to_string())?;
-    let setup = dispick_eval::HeapSetup {
+    let mut setup = dispick_eval::HeapSetup {
         resolution: crate::limits::parse_resolution(&a.resolution)?,
+        objects: a.objects_per_heap,
         ..Default::default()
     };
+    if let Some(dir) = &a.objects {
+        setup.library = crate::limits::load_objects(dir)?;
+    }
     let config = match &a.config {
         Some(p) => Some(
             ParamFile::parse(
@@ -83,6 +95,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         resume: a.resume,
         threads: a.threads,
         setup,
+        objects_source: a.objects.as_ref().map(|d| d.display().to_string()),
         only: a.only.clone(),
         config,
         command: std::env::args().collect::<Vec<_>>().join(" "),

@@ -44,12 +44,57 @@ pub fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// Most objects in one simulated heap (`--objects-per-heap`).
+pub const MAX_OBJECTS_PER_HEAP: usize = 50;
+
+/// Parses and checks `--objects-per-heap A..B` (inclusive; `A..=B` and a single `N` too):
+/// 1 <= A <= B <= [`MAX_OBJECTS_PER_HEAP`].
+pub fn parse_objects_per_heap(s: &str) -> Result<(usize, usize), String> {
+    let t = s.trim();
+    let (a, b) = match t.split_once("..") {
+        Some((a, b)) => (a, b.strip_prefix('=').unwrap_or(b)),
+        None => (t, t),
+    };
+    let num = |x: &str| {
+        x.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("{s:?}: expected A..B (whole numbers)"))
+    };
+    let (a, b) = (num(a)?, num(b)?);
+    if a == 0 || a > b || b > MAX_OBJECTS_PER_HEAP {
+        return Err(format!(
+            "{s:?}: expected 1 <= A <= B <= {MAX_OBJECTS_PER_HEAP}"
+        ));
+    }
+    Ok((a, b))
+}
+
+/// Reads `--objects DIR` (URDF and OBJ files, see [`dispick_sim::ObjectSet::from_dir`]) into a
+/// heap library.
+pub fn load_objects(
+    dir: &std::path::Path,
+) -> Result<std::sync::Arc<[dispick_sim::ObjectSpec]>, String> {
+    dispick_sim::ObjectSet::from_dir(dir, Default::default())
+        .map(|s| s.into_library().into())
+        .map_err(|e| format!("--objects: {e}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use dispick::PolicyParams;
     use dispick::grasp::GdiParams;
     use dispick::push::PushParams;
+
+    #[test]
+    fn objects_per_heap() {
+        assert_eq!(parse_objects_per_heap("3..8"), Ok((3, 8)));
+        assert_eq!(parse_objects_per_heap("3..=8"), Ok((3, 8)));
+        assert_eq!(parse_objects_per_heap("5"), Ok((5, 5)));
+        for bad in ["0..3", "8..3", "1..51", "a..b", "", "3..", "-1..2"] {
+            assert!(parse_objects_per_heap(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn threads_and_resolution() {

@@ -31,6 +31,9 @@ pub struct RunSpec {
     /// Heap set-up (resolution, objects per heap, object set); the protocol is the
     /// experiment's.
     pub setup: HeapSetup,
+    /// Where `setup.library` came from (`--objects DIR`), for the manifest; `None` for the
+    /// built-in library.
+    pub objects_source: Option<String>,
     /// Only these configurations (comma-separated labels, as `--only` takes them).
     pub only: Option<String>,
     /// Parameter overrides for the variant-based configurations.
@@ -105,6 +108,8 @@ pub fn run_experiment(
         shard,
     );
     manifest.config = spec.config.as_ref().map(|c| c.text.clone());
+    manifest.objects = spec.objects_source.clone();
+    manifest.objects_per_heap = spec.setup.objects.map(|(a, b)| [a, b]);
     if !spec.resume && out.join("trials.jsonl").exists() {
         return Err(EvalError::InvalidArgument(format!(
             "{} exists: pass --resume to continue it or choose another --out",

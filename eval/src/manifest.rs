@@ -66,6 +66,13 @@ pub struct Manifest {
     /// The text of the `--config` parameter file the run used, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<String>,
+    /// The object set the heaps were drawn from (`--objects DIR`; `None`: the YCB-like
+    /// library).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objects: Option<String>,
+    /// Objects per heap (`--objects-per-heap A..B`; `None`: the protocol's count).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objects_per_heap: Option<[usize; 2]>,
     /// For a merge output: the folders merged.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged_from: Vec<String>,
@@ -102,6 +109,8 @@ impl Manifest {
                 count: shard.count,
             },
             config: None,
+            objects: None,
+            objects_per_heap: None,
             merged_from: Vec::new(),
         }
     }
@@ -183,6 +192,19 @@ impl Manifest {
         );
         if self.config != other.config {
             d.push("--config parameter files differ".to_string());
+        }
+        if self.objects != other.objects {
+            d.push(format!(
+                "object sets {} vs {}",
+                self.objects.as_deref().unwrap_or("(built-in)"),
+                other.objects.as_deref().unwrap_or("(built-in)")
+            ));
+        }
+        if self.objects_per_heap != other.objects_per_heap {
+            d.push(format!(
+                "objects per heap {:?} vs {:?}",
+                self.objects_per_heap, other.objects_per_heap
+            ));
         }
         if self.configurations != other.configurations {
             let labels = |m: &Manifest| {
@@ -338,6 +360,8 @@ mod tests {
             }],
             shard: ShardEntry { index, count },
             config: None,
+            objects: None,
+            objects_per_heap: None,
             merged_from: Vec::new(),
         }
     }

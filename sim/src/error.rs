@@ -45,6 +45,15 @@ pub enum SimError {
     /// An action was asked that cannot be performed (e.g. a grasp point outside the table).
     #[error("invalid action: {0}")]
     InvalidAction(String),
+    /// An object description (URDF, OBJ, `objects.toml`) is unreadable or wrong; the message
+    /// names the element.
+    #[error("{}: {message}", path.display())]
+    ObjectFile {
+        /// The file (or folder).
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
     /// Reading a mesh file failed.
     #[error("cannot load mesh {path}: {message}")]
     Mesh {

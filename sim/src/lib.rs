@@ -31,6 +31,7 @@ mod convert;
 mod env;
 mod error;
 mod gripper;
+mod object_set;
 mod objects;
 mod pile;
 pub mod render;
@@ -45,6 +46,7 @@ pub use gripper::{
     EMPTY_CLOSE_OPENING_M, GraspCause, GraspCommand, GraspOutcome, Gripper, GripperParams,
     PushCommand, PushOutcome,
 };
+pub use object_set::{ObjFileParams, ObjectSet, ObjectSetOptions};
 pub use objects::{ObjectSpec, Part, PartShape, ycb_library};
 pub use pile::{PileParams, PileReport, generate_pile, heap_seed, pile_kinds, place_on_table};
 pub use robot_time::{
