@@ -184,8 +184,13 @@ fn factories_errors_and_resumption() {
     // A second run into the same folder needs --resume; resuming a finished run adds nothing.
     let again = dispick_eval::run("t", &[make()], Shard::ALL, &dir, false, 2, |_, _, _| {});
     assert!(matches!(again, Err(EvalError::Records(_))), "{again:?}");
-    let before = std::fs::read(&path).unwrap();
+    let load = || -> Vec<TrialRecord> {
+        let heaps = dispick_eval::records::load_complete(&path).unwrap();
+        timeless(heaps.into_values().flatten().collect())
+    };
+    let before = load();
     dispick_eval::run("t", &[make()], Shard::ALL, &dir, true, 2, |_, _, _| {}).unwrap();
-    assert_eq!(std::fs::read(&path).unwrap(), before);
+    // The same records (the rewrite re-encodes the wall-clock planning times).
+    assert_eq!(load(), before);
     std::fs::remove_dir_all(&dir).unwrap();
 }
