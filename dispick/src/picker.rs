@@ -358,14 +358,8 @@ pub fn grasp_optim_params() -> dispick_grasp::GdiParams {
     }
 }
 
-/// SplitMix64: decorrelates the per-step seeds derived from (base seed, step).
-pub fn mix_seed(seed: u64, step: u64) -> u64 {
-    let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// The seed mixer of the workspace (per-step seeds from (base seed, step)).
+pub use dispick_core::mix_seed;
 
 impl Picker {
     /// A builder with every default component.
@@ -386,38 +380,13 @@ impl Picker {
         }
     }
 
-    /// The paper's variant `v` with the project's default (calibrated where calibrated) parameters.
+    /// The paper's variant `v` with the project's default (calibrated where calibrated)
+    /// parameters: [`crate::config::PickerConfig::preset`]`(v).build(seed)`, where the presets
+    /// are written down.
     pub fn variant(v: Variant, seed: u64) -> Result<Picker> {
-        use dispick_grasp::{GdiParams, GdiPlanner, KPolicy};
-        let b = Picker::builder().seed(seed);
-        let optim_fixed = GdiParams {
-            k_policy: KPolicy::Fixed(10),
-            ..grasp_optim_params()
-        };
-        match v {
-            Variant::Baseline => b
-                .grasp_planner(GdiPlanner::new(GdiParams::baseline())?)
-                .estimator(dispick_kestimate::KEstimator::naive(10))
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::GraspOptim => b
-                .grasp_planner(GdiPlanner::new(optim_fixed)?)
-                .estimator(dispick_kestimate::KEstimator::naive(10))
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::GraspOptimAdaptive => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .policy(PolicyParams::grasp_only())
-                .build(),
-            Variant::DisperseGrasp => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .build(),
-            Variant::DisperseGraspPlus => b
-                .grasp_planner(GdiPlanner::new(grasp_optim_params())?)
-                .push_planner(dispick_push::SingulatingPush::new(Default::default())?)
-                .policy(PolicyParams::improved())
-                .build(),
-        }
+        crate::config::PickerConfig::preset(v)
+            .build(seed)
+            .map_err(Error::InvalidParameter)
     }
 
     /// The decision-rule parameters.

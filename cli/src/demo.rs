@@ -1,9 +1,8 @@
 //! `dispick demo`: one simulated heap cleared by Disperse+Grasp, with a picture per step.
 
-use super::episode::{HeapLabels, HeapSetup, Protocol, removed, run_heap};
-use super::stats::metrics;
 use dispick::core::Decision;
 use dispick::{Picker, Variant};
+use dispick_eval::{HeapLabels, HeapSetup, Protocol, metrics, removed, run_heap};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
@@ -13,9 +12,13 @@ pub struct DemoArgs {
     /// Seed of the heap and of every decision.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Number of objects in the heap.
-    #[arg(long, default_value_t = 12)]
-    pub objects: usize,
+    /// Number of objects in the heap, or a folder to draw them from (URDF files, or OBJ files
+    /// with an objects.toml; 12 of them unless `--objects-per-heap` says otherwise).
+    #[arg(long, default_value = "12")]
+    pub objects: String,
+    /// Objects in the heap, `A..B` inclusive (drawn from the seed), instead of a count.
+    #[arg(long, value_parser = crate::limits::parse_objects_per_heap)]
+    pub objects_per_heap: Option<(usize, usize)>,
     /// Folder for the per-step pictures.
     #[arg(long, default_value = "dispick-demo")]
     pub out: PathBuf,
@@ -37,16 +40,28 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
             names.join(", ")
         )
     })?;
-    if a.objects == 0 || a.objects > 30 {
-        return Err(format!("--objects {}: expected 1..=30", a.objects));
-    }
+    let (count, library) = match a.objects.trim().parse::<usize>() {
+        Ok(n) if n == 0 || n > 30 => return Err(format!("--objects {n}: expected 1..=30")),
+        Ok(n) => (n, None),
+        Err(_) => (
+            12,
+            Some(crate::limits::load_objects(std::path::Path::new(
+                &a.objects,
+            ))?),
+        ),
+    };
+    let range = a.objects_per_heap.unwrap_or((count, count));
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let mut picker = Picker::variant(variant, a.seed).map_err(|e| e.to_string())?;
-    let setup = HeapSetup {
+    let mut setup = HeapSetup {
         protocol: Protocol::Paper,
-        objects: Some(a.objects),
+        objects: Some(range),
         resolution: (640, 480),
+        ..HeapSetup::default()
     };
+    if let Some(l) = library {
+        setup.library = l;
+    }
     let labels = HeapLabels {
         experiment: "demo".into(),
         config: variant.name().into(),
@@ -56,7 +71,7 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new((3 * a.objects) as u64)
+        ProgressBar::new((3 * range.1) as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} actions {msg}")
@@ -98,17 +113,22 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
             ),
             Decision::Done => "done: workspace empty".into(),
         };
+        let reason = s
+            .trace
+            .map_or_else(|| "-".to_string(), |t| format!("{:?}", t.reason));
         let line = format!(
-            "step {:>2}: {:>2} objects, clutter {:.2}, {:?}: {what} ({:.0} ms planning)",
+            "step {:>2}: {:>2} objects, clutter {:.2}, {reason}: {what} ({:.0} ms planning)",
             r.action_index + 1,
             r.objects_before,
             r.global_clutter.unwrap_or(f64::NAN),
-            s.trace.reason,
             r.planning_ms
         );
         bar.suspend(|| eprintln!("{line}"));
         bar.inc(1);
-        let pic = crate::overlay::render(s.frame, s.decision, s.trace, 5);
+        let pic = match s.trace {
+            Some(trace) => crate::overlay::render(s.frame, s.decision, trace, 5),
+            None => s.frame.rgb().clone(),
+        };
         let path = a.out.join(format!("step_{:02}.png", r.action_index + 1));
         if let Err(e) = pic.save(&path) {
             picture_error.get_or_insert(format!("{}: {e}", path.display()));
@@ -119,7 +139,8 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
         if let Err(e) = s.frame.rgb().save(&scene) {
             picture_error.get_or_insert(format!("{}: {e}", scene.display()));
         }
-    })?;
+    })
+    .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     if let Some(e) = picture_error {
         return Err(e);
