@@ -212,6 +212,32 @@ pub fn free_space_with(
     })
 }
 
+/// Whether the closed fingers' square of half size `half` pixels around (u, v), with sides
+/// along `dir` and across it, lies in the image with every pixel known and less than
+/// `tip_limit` metres above the support (below the fingertips at push height).
+pub(crate) fn fingers_clear(
+    frame: &RgbdFrame,
+    support: &dispick_core::Support,
+    (u, v): (f64, f64),
+    dir: (f64, f64),
+    half: i64,
+    tip_limit: f32,
+) -> bool {
+    let depth = frame.depth();
+    let perp = (-dir.1, dir.0);
+    (-half..=half).all(|a| {
+        (-half..=half).all(|b| {
+            let (x, y) = (
+                u + a as f64 * dir.0 + b as f64 * perp.0,
+                v + a as f64 * dir.1 + b as f64 * perp.1,
+            );
+            Pixel::new(x, y)
+                .to_index(frame.width(), frame.height())
+                .is_some_and(|(iu, iv)| support.depth_at(iu, iv) - depth.at(iu, iv) < tip_limit)
+        })
+    })
+}
+
 /// The paper's push-to-move planner: from a cluttered point toward the freest point.
 #[derive(Clone, Debug, Default)]
 pub struct FreestPointPush {
@@ -279,25 +305,8 @@ impl PushPlanner for FreestPointPush {
         // pixel known and below the fingertips at push height.
         let half = to_px(p.finger_half_m).ceil() as i64;
         let tip_limit = (p.push_height_m - 0.003) as f32;
-        let fingers_fit = |u: f64, v: f64| -> bool {
-            if half <= 0 {
-                return true;
-            }
-            let perp = (-dir.1, dir.0);
-            (-half..=half).all(|a| {
-                (-half..=half).all(|b| {
-                    let (x, y) = (
-                        u + a as f64 * dir.0 + b as f64 * perp.0,
-                        v + a as f64 * dir.1 + b as f64 * perp.1,
-                    );
-                    Pixel::new(x, y)
-                        .to_index(frame.width(), frame.height())
-                        .is_some_and(|(iu, iv)| {
-                            let hh = support.depth_at(iu, iv) - depth.at(iu, iv);
-                            hh < tip_limit
-                        })
-                })
-            })
+        let fingers_fit = |u: f64, v: f64| {
+            half <= 0 || fingers_clear(frame, support, (u, v), dir, half, tip_limit)
         };
         for t in 1..=search {
             let (u, v) = (from.u + dir.0 * t as f64, from.v + dir.1 * t as f64);

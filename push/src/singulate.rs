@@ -2,7 +2,7 @@
 //! start behind it where the closed fingers and the palm fit, and a length that moves it a few
 //! centimetres into that corridor — not across the workspace.
 
-use crate::planner::{PushError, free_space_with};
+use crate::planner::{PushError, fingers_clear, free_space_with};
 use dispick_core::{Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -192,17 +192,8 @@ impl PushPlanner for SingulatingPush {
                 return false;
             }
             let perp = (-dir.1, dir.0);
-            let f = finger.ceil() as i64;
-            for a in -f..=f {
-                for b in -f..=f {
-                    let hh = height(
-                        u + a as f64 * dir.0 + b as f64 * perp.0,
-                        v + a as f64 * dir.1 + b as f64 * perp.1,
-                    );
-                    if hh.is_nan() || hh >= tip_limit {
-                        return false;
-                    }
-                }
+            if !fingers_clear(frame, support, (u, v), dir, finger.ceil() as i64, tip_limit) {
+                return false;
             }
             let l = palm.ceil() as i64;
             for b in -l..=l {
