@@ -30,6 +30,7 @@ fn grasp_on_top(scene: &Scene, camera: &Camera) -> GraspCommand {
         point_camera_m: camera.world_to_camera(&p),
         angle_rad: axis_cam.y.atan2(axis_cam.x),
         opening_m: wx.min(wy) + 0.01,
+        grasp_depth_m: None,
     }
 }
 

@@ -379,6 +379,7 @@ mod tests {
             score: 200.0,
             point_camera_m: dispick::core::Point3::new(0.0, 0.0, 0.5),
             cluster: 0,
+            grasp_depth_m: None,
         };
         let k = rect_corners(&c);
         let d = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);

@@ -56,6 +56,7 @@ pub trait ClutterModel: Send + Sync {
 ///             score: 200.0,
 ///             point_camera_m: point,
 ///             cluster: 0,
+///             grasp_depth_m: None,
 ///         }])
 ///     }
 /// }

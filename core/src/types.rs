@@ -30,6 +30,11 @@ pub struct GraspCandidate {
     pub point_camera_m: Point3<f64>,
     /// Index of the cluster (object hypothesis) the candidate came from.
     pub cluster: usize,
+    /// How far below `depth_m` the fingertips should close, metres, when the planner chose
+    /// it (the fitted screen deepens the grasp on rounded sides); `None` = the executor's
+    /// default grasp depth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp_depth_m: Option<f64>,
 }
 
 /// Inputs to a grasp planner beyond the frame.

@@ -44,6 +44,7 @@ impl GraspPlanner for HighestPoint {
             score: -(z as f64),
             point_camera_m: k.deproject(u as f64, v as f64, z as f64)?,
             cluster: 0,
+            grasp_depth_m: None,
         }])
     }
 }

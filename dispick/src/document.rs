@@ -41,6 +41,9 @@ pub struct CandidateJson {
     pub point_camera_m: [f64; 3],
     /// Cluster the candidate came from.
     pub cluster: usize,
+    /// How far below the surface the fingertips close, metres (when the planner chose it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grasp_depth_m: Option<f64>,
 }
 
 impl From<&GraspCandidate> for CandidateJson {
@@ -57,6 +60,7 @@ impl From<&GraspCandidate> for CandidateJson {
             score: c.score,
             point_camera_m: pt(&c.point_camera_m),
             cluster: c.cluster,
+            grasp_depth_m: c.grasp_depth_m,
         }
     }
 }

@@ -48,6 +48,7 @@ impl GraspPlanner for Fixed {
                 score: 170.0 - i as f64,
                 point_camera_m: frame.intrinsics().deproject(c.u, c.v, 0.55).unwrap(),
                 cluster: i,
+                grasp_depth_m: None,
             })
             .collect())
     }

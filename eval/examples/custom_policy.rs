@@ -35,6 +35,7 @@ impl Policy for HighestPoint {
             score: -z,
             point_camera_m: k.deproject(u as f64, v as f64, z)?,
             cluster: 0,
+            grasp_depth_m: None,
         }))
     }
 

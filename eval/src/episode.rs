@@ -266,6 +266,7 @@ fn try_heap<P: Policy + 'static>(
                 rec.gdi = Some(c.gdi);
                 rec.gdi_plus = Some(c.gdi_plus);
                 rec.opening_m = Some(c.opening_m);
+                rec.grasp_depth_m = c.grasp_depth_m;
                 let out = match sim.grasp(c) {
                     Ok(out) => Some(out),
                     // A command the robot cannot execute is the planner's failed attempt.

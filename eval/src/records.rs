@@ -78,6 +78,10 @@ pub struct TrialRecord {
     /// Executed grasp: the commanded opening, metres.
     #[serde(default)]
     pub opening_m: Option<f64>,
+    /// Executed grasp: how far below the surface the planner sent the fingertips (m; `None` =
+    /// the gripper's default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp_depth_m: Option<f64>,
     /// Push: objects displaced by more than 5 mm.
     #[serde(default)]
     pub moved: usize,

@@ -30,6 +30,7 @@ impl Policy for Centre {
             score: 1.0,
             point_camera_m: k.deproject(u, v, z)?,
             cluster: 0,
+            grasp_depth_m: None,
         }))
     }
 

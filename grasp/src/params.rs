@@ -158,6 +158,29 @@ pub struct FittedScreen {
     /// stops at the first free placement (bounds its cost on frames where nothing is free).
     #[serde(default = "default_refine_clusters")]
     pub refine_clusters: usize,
+    /// Rounded sides: when the plates would meet the object's sides on faces flatter than
+    /// `deepen_below_slope` at `grasp_depth_m`, the fingertips may go deeper, in 5 mm steps up
+    /// to this depth below the surface, to where the sides are steepest (a can or bottle
+    /// lying down is widest at its axis, below the default fingertip level). Each depth is
+    /// screened like the first (footprints, palm, opening); a deeper grasp is only taken
+    /// when its footprints are at least as free. The candidate carries the chosen depth
+    /// ([`dispick_core::GraspCandidate::grasp_depth_m`]). Keep it below the finger length
+    /// minus a margin for the palm. Equal to `grasp_depth_m` = off.
+    #[serde(default = "default_max_grasp_depth")]
+    pub max_grasp_depth_m: f64,
+    /// See `max_grasp_depth_m`: a wall slope below this at the default depth tries deeper
+    /// ones (4 ≈ faces within 14° of vertical; 0 = never deepen). The deepest depth tried
+    /// also stays 5 mm short of the gripper's finger length.
+    #[serde(default = "default_deepen_below_slope")]
+    pub deepen_below_slope: f64,
+}
+
+fn default_max_grasp_depth() -> f64 {
+    0.045
+}
+
+fn default_deepen_below_slope() -> f64 {
+    4.0
 }
 
 fn default_refine_clusters() -> usize {
@@ -205,6 +228,8 @@ impl Default for FittedScreen {
             refine_angles: default_refine_angles(),
             refine_offset_m: default_refine_offset(),
             refine_clusters: default_refine_clusters(),
+            max_grasp_depth_m: default_max_grasp_depth(),
+            deepen_below_slope: default_deepen_below_slope(),
         }
     }
 }
@@ -221,6 +246,7 @@ impl FittedScreen {
             ("screen.opening_margin_m", self.opening_margin_m),
             ("screen.max_valley_m", self.max_valley_m),
             ("screen.refine_offset_m", self.refine_offset_m),
+            ("screen.max_grasp_depth_m", self.max_grasp_depth_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(GraspError::InvalidParameter(format!(
@@ -238,6 +264,20 @@ impl FittedScreen {
             return Err(GraspError::InvalidParameter(format!(
                 "screen.min_wall_slope = {} must be finite and in [0, 100]",
                 self.min_wall_slope
+            )));
+        }
+        if self.max_grasp_depth_m < self.grasp_depth_m {
+            return Err(GraspError::InvalidParameter(format!(
+                "screen.max_grasp_depth_m = {} must be at least screen.grasp_depth_m = {}",
+                self.max_grasp_depth_m, self.grasp_depth_m
+            )));
+        }
+        if !(self.deepen_below_slope.is_finite()
+            && (0.0..=100.0).contains(&self.deepen_below_slope))
+        {
+            return Err(GraspError::InvalidParameter(format!(
+                "screen.deepen_below_slope = {} must be finite and in [0, 100]",
+                self.deepen_below_slope
             )));
         }
         for (n, v) in [("screen.max_split_frac", self.max_split_frac)] {

@@ -2,7 +2,7 @@
 
 use crate::error::{GraspError, Result};
 use crate::gdi::{
-    FittedGeometry, RectGeometry, RectScratch, centre_depth, score_fitted, score_rect,
+    FittedGeometry, RectGeometry, RectScore, RectScratch, centre_depth, score_fitted, score_rect,
 };
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
 use crate::params::{AngleMode, FittedScreen, GdiParams, Lct, Refinement, Screen};
@@ -19,6 +19,21 @@ use std::sync::Mutex;
 const FREE_GDI: f64 = 100.0 - 1e-9;
 /// Tie-break indices of the finer search's rectangles start here (after every coarse one).
 const REFINED_INDEX: usize = 1 << 40;
+/// Step between the fingertip depths tried on rounded sides (m).
+const DEEPEN_STEP_M: f64 = 0.005;
+/// The deepest grasp leaves this much of the fingers above the grasped surface (m), so the
+/// palm does not reach it.
+const PALM_MARGIN_M: f64 = 0.005;
+
+/// A rectangle being scored: centre (sub-pixels), closing angle, the centre's depth and the
+/// fingertip depth of the first screening (camera-z, m).
+#[derive(Clone, Copy, Debug)]
+struct Rect {
+    centre: (f64, f64),
+    angle: f64,
+    z_c: f32,
+    z_tip: f32,
+}
 
 /// What the planner saw and decided on a frame, for pictures and debugging.
 #[derive(Clone, Debug)]
@@ -303,6 +318,72 @@ impl GdiPlanner {
         )
     }
 
+    /// Tries fingertip depths below `at.z_tip`, 5 mm apart, down to the screen's
+    /// `max_grasp_depth_m` (and 5 mm short of the finger length; never below the support's
+    /// clearance), and keeps the one whose sides are steepest where the plates meet them,
+    /// among those whose footprints are at least as free as at the first depth. Returns the
+    /// score and, when a deeper one was taken, its depth below the surface (nominal: the
+    /// executor clamps it at the table itself, as it does the default depth).
+    #[allow(clippy::too_many_arguments)]
+    fn deepen(
+        &self,
+        frame: &RgbdFrame,
+        support: &Support,
+        (iu, iv): (i64, i64),
+        at: Rect,
+        f: &FittedScreen,
+        fg: &FittedGeometry,
+        first: RectScore,
+        scratch: &mut RectScratch,
+    ) -> (RectScore, Option<f64>) {
+        let gr = &self.params.gripper;
+        let deepest = f.max_grasp_depth_m.min(gr.finger_length_m - PALM_MARGIN_M);
+        let zs = if iu >= 0 && iv >= 0 {
+            support.depth_at(iu as u32, iv as u32) as f64
+        } else {
+            f64::NAN
+        };
+        let floor = if zs.is_finite() && zs > 0.0 {
+            zs - f.table_clearance_m
+        } else {
+            f64::INFINITY
+        };
+        let zc = at.z_c as f64;
+        let mut best = (first, None);
+        let mut last = at.z_tip as f64;
+        let mut d = f.grasp_depth_m + DEEPEN_STEP_M;
+        while d <= deepest + 1e-9 {
+            let z_tip = (zc + d).min(floor);
+            if z_tip <= last + 1e-4 {
+                break;
+            }
+            last = z_tip;
+            let z_palm = z_tip - gr.finger_length_m;
+            let (cu, cv) = at.centre;
+            if let Some(r) = score_fitted(
+                frame.depth(),
+                cu,
+                cv,
+                at.angle,
+                z_tip as f32,
+                z_palm as f32,
+                fg,
+                self.params.free_median_radius,
+                scratch,
+            ) && r.gdi >= first.gdi
+                && r.wall_slope > best.0.wall_slope
+                // The run may widen as the sides curve out, but by no more than 45° sides
+                // would: a wider step is a neighbour joining the run.
+                && r.opening_px - first.opening_px
+                    <= 2.0 * (z_tip - at.z_tip as f64) / fg.m_per_px + 1.0
+            {
+                best = (r, Some(d));
+            }
+            d += DEEPEN_STEP_M;
+        }
+        best
+    }
+
     fn run(
         &self,
         frame: &RgbdFrame,
@@ -514,7 +595,8 @@ impl GdiPlanner {
                                 p.free_median_radius,
                                 p.refinement,
                                 &mut s.rect,
-                            ),
+                            )
+                            .map(|r| (r, None)),
                             Some((fg, z_tip, z_palm)) => score_fitted(
                                 frame.depth(),
                                 cu,
@@ -525,9 +607,21 @@ impl GdiPlanner {
                                 fg,
                                 p.free_median_radius,
                                 &mut s.rect,
-                            ),
+                            )
+                            .map(|r| match &p.screen {
+                                Screen::Fitted(f) if r.wall_slope < f.deepen_below_slope => {
+                                    let at = Rect {
+                                        centre: (cu, cv),
+                                        angle,
+                                        z_c,
+                                        z_tip: *z_tip,
+                                    };
+                                    self.deepen(frame, support, (iu, iv), at, f, fg, r, &mut s.rect)
+                                }
+                                _ => (r, None),
+                            }),
                         };
-                        let Some(r) = scored else {
+                        let Some((r, deeper)) = scored else {
                             rejected += 1;
                             continue;
                         };
@@ -568,6 +662,7 @@ impl GdiPlanner {
                                 score: r.gdi + r.gdi_plus,
                                 point_camera_m: point,
                                 cluster: c,
+                                grasp_depth_m: deeper,
                             },
                             if pass == 0 {
                                 c * angles.len() + ai

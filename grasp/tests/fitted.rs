@@ -373,3 +373,103 @@ fn without_a_free_coarse_placement_a_finer_search_finds_one() {
         .is_err()
     );
 }
+
+/// A cylinder of radius `r` (m) lying on the table along v, its axis at u = 160, from v0 to v1.
+fn lying_cylinder(r: f32, v0: u32, v1: u32) -> RgbdFrame {
+    // 1 px = 2 mm on the table; the height field is good enough at that scale.
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in v0..v1 {
+        for u in 0..W {
+            let x = (u as f32 - 159.5) * 0.002;
+            if x.abs() < r {
+                let h = r + (r * r - x * x).sqrt();
+                z[(v * W + u) as usize] = TABLE - h;
+            }
+        }
+    }
+    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
+    RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap()
+}
+
+#[test]
+fn on_a_lying_can_the_fingers_go_down_to_its_steep_sides() {
+    // A 10.2 cm can on its side: 3 cm below its top the sides are 24° off horizontal...
+    let f = lying_cylinder(0.051, 60, 180);
+    let across = |c: &[GraspCandidate]| {
+        c.iter()
+            .find(|c| c.angle_rad.cos().abs() > 0.95)
+            .cloned()
+            .expect("a grasp across the can")
+    };
+    let deep = across(&plan(&fitted(), &f));
+    let d = deep
+        .grasp_depth_m
+        .expect("a deeper grasp carries its depth");
+    // ... so the fingertips go deeper, within 5 mm of the finger length (0.05 m).
+    assert!(d > 0.035 && d <= 0.0451, "grasp depth {d}");
+    // The opening is the can's width at that depth (close to its diameter) plus clearances.
+    assert!(
+        deep.opening_m > 0.10 && deep.opening_m < 0.13,
+        "{}",
+        deep.opening_m
+    );
+    // Off: the default depth, and a narrower run.
+    let flat = GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(FittedScreen {
+            deepen_below_slope: 0.0,
+            ..FittedScreen::default()
+        }),
+        ..*fitted().params()
+    })
+    .unwrap();
+    let shallow = plan(&flat, &f);
+    if let Some(s) = shallow.iter().find(|c| c.angle_rad.cos().abs() > 0.95) {
+        assert_eq!(s.grasp_depth_m, None);
+        assert!(s.opening_m < deep.opening_m);
+    }
+    // A box with vertical sides keeps the default depth.
+    let bar = frame(&[(150, 80, 170, 160, 0.05)], &[]);
+    let b = &plan(&fitted(), &bar)[0];
+    assert_eq!(b.grasp_depth_m, None);
+}
+
+#[test]
+fn deepening_does_not_take_in_a_touching_neighbour() {
+    // The lying can with a 2 cm wide, 6.5 cm tall box touching its side: 3-3.5 cm below the
+    // can's top (fingertips 7.2-6.7 cm above the table) the box is below the tips, 4-4.5 cm
+    // below it is above them and would join the run (an opening around both still fits the
+    // gripper); whatever depth is taken, the opening stays the can's.
+    let mut f = lying_cylinder(0.051, 60, 180);
+    let mut z: Vec<f32> = f.depth().data().to_vec();
+    for v in 60..180u32 {
+        for u in 186..196u32 {
+            z[(v * W + u) as usize] = TABLE - 0.065;
+        }
+    }
+    f = RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        *f.intrinsics(),
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap();
+    for c in plan(&fitted(), &f)
+        .iter()
+        .filter(|c| c.angle_rad.cos().abs() > 0.95 && (c.center.u - 160.0).abs() < 10.0)
+    {
+        assert!(
+            c.opening_m < 0.13,
+            "{} m at depth {:?}",
+            c.opening_m,
+            c.grasp_depth_m
+        );
+    }
+}

@@ -533,6 +533,12 @@ impl Grasp {
     fn cluster(&self) -> usize {
         self.c.cluster
     }
+    /// How far below the surface the fingertips close, metres, when the planner chose it
+    /// (``None``: the executor's default).
+    #[getter]
+    fn grasp_depth_m(&self) -> Option<f64> {
+        self.c.grasp_depth_m
+    }
     /// The grasp as ``dispick plan --json`` prints it.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &dispick::document::CandidateJson::from(&self.c))

@@ -168,8 +168,9 @@ impl GraspPoseParams {
 /// intrinsics; the closing axis is the image direction `angle_rad` mapped through the camera's
 /// rotation (a pixel step `(cos a, sin a)` is the camera-frame direction
 /// `(cos a / fx, sin a / fy, 0)`), projected onto the base xy plane. The yaw is wrapped into
-/// `(−π/2, π/2]` (a parallel gripper is symmetric); the TCP goes `finger_depth_m` below the
-/// surface, never below `min_tcp_z_m`.
+/// `(−π/2, π/2]` (a parallel gripper is symmetric); the TCP goes the candidate's
+/// `grasp_depth_m` (when the planner chose one; else `finger_depth_m`) below the surface, never
+/// below `min_tcp_z_m`.
 pub fn grasp_pose(
     candidate: &GraspCandidate,
     intrinsics: &CameraIntrinsics,
@@ -202,7 +203,16 @@ pub fn grasp_pose(
     } else if yaw <= -FRAC_PI_2 {
         yaw += PI;
     }
-    let mut z = p.z - params.finger_depth_m;
+    let below = match candidate.grasp_depth_m {
+        Some(d) if d.is_finite() && d >= 0.0 => d,
+        Some(d) => {
+            return Err(RobotError::InvalidInput(format!(
+                "the candidate's grasp depth must be finite and >= 0, got {d}"
+            )));
+        }
+        None => params.finger_depth_m,
+    };
+    let mut z = p.z - below;
     if let Some(min) = params.min_tcp_z_m {
         z = z.max(min);
     }
@@ -302,6 +312,7 @@ mod tests {
             score: 100.0,
             point_camera_m: Point3::new(0.0, 0.0, depth),
             cluster: 0,
+            grasp_depth_m: None,
         }
     }
 

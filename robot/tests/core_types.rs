@@ -16,6 +16,7 @@ fn candidate(u: f64, v: f64, angle: f64, depth: f64) -> GraspCandidate {
         score: 100.0,
         point_camera_m: Point3::new(0.0, 0.0, depth),
         cluster: 0,
+        grasp_depth_m: None,
     }
 }
 

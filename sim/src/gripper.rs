@@ -169,6 +169,10 @@ pub struct GraspCommand {
     pub angle_rad: f64,
     /// Opening before the descent (m; clamped to the gripper's range).
     pub opening_m: f64,
+    /// How far below the grasp point the fingertips close (m; clamped to
+    /// `[0, finger_length_m]`); `None` = the gripper's `grasp_depth_m`.
+    #[serde(default)]
+    pub grasp_depth_m: Option<f64>,
 }
 
 impl GraspCommand {
@@ -178,6 +182,7 @@ impl GraspCommand {
             point_camera_m: c.point_camera_m,
             angle_rad: c.angle_rad,
             opening_m: c.opening_m,
+            grasp_depth_m: c.grasp_depth_m,
         }
     }
 }
@@ -654,6 +659,9 @@ impl Gripper {
                 "grasp command must be finite".into(),
             ));
         }
+        if cmd.grasp_depth_m.is_some_and(|d| !d.is_finite()) {
+            return Err(SimError::InvalidAction("grasp depth must be finite".into()));
+        }
         if cmd.opening_m < 0.0 {
             return Err(SimError::InvalidAction(format!(
                 "negative opening {}",
@@ -683,7 +691,11 @@ impl Gripper {
         let t0 = scene.time_s();
         let half_gap =
             ((cmd.opening_m + p.opening_margin_m) / 2.0).clamp(0.0, p.max_opening_m / 2.0);
-        let target_z = (pw.z - p.grasp_depth_m).max(p.table_clearance_m);
+        let depth = cmd
+            .grasp_depth_m
+            .unwrap_or(p.grasp_depth_m)
+            .clamp(0.0, p.finger_length_m);
+        let target_z = (pw.z - depth).max(p.table_clearance_m);
         let footprint = p.max_opening_m / 2.0 + p.finger_thickness_m + 0.02;
         let start_z =
             (pw.z + p.approach_clearance_m).max(self.top_near(scene, pw.x, pw.y, footprint) + 0.01);

@@ -60,6 +60,7 @@ fn empty_grasp_fails_cleanly() {
         point_camera_m: pc,
         angle_rad: 0.0,
         opening_m: 0.08,
+        grasp_depth_m: None,
     };
     let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
     assert!(!out.success);
@@ -92,6 +93,7 @@ fn landing_on_an_object_is_a_descent_collision() {
         point_camera_m: pc,
         angle_rad: 0.0,
         opening_m: 0.02,
+        grasp_depth_m: None,
     };
     let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
     assert_eq!(out.cause, GraspCause::DescentCollision, "{out:?}");
@@ -136,6 +138,7 @@ fn two_touching_boxes_are_a_multi_pick() {
         point_camera_m: pc,
         angle_rad: 0.0,
         opening_m: 0.11,
+        grasp_depth_m: None,
     };
     let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
     println!("{out:?}");
@@ -222,10 +225,41 @@ fn image_angle_convention_matches_the_planner() {
             point_camera_m: p,
             angle_rad: angle,
             opening_m: 0.15,
+            grasp_depth_m: None,
         };
         gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap()
     };
     assert!(outcome(std::f64::consts::FRAC_PI_2).success);
     assert!(outcome(-std::f64::consts::FRAC_PI_2).success);
     assert!(!outcome(0.0).success);
+}
+
+#[test]
+fn the_commanded_grasp_depth_sets_the_fingertip_height() {
+    // Closing on nothing 5 cm above the table: the fingertips stop where the command says.
+    let camera = Camera::default();
+    let gripper = Gripper::new(GripperParams::default()).unwrap();
+    for (depth, want) in [(None, 0.02), (Some(0.045), 0.005), (Some(0.01), 0.04)] {
+        let mut scene = Scene::new(SceneParams::default()).unwrap();
+        let cmd = dispick_sim::GraspCommand {
+            point_camera_m: camera.world_to_camera(&Point3::new(0.05, 0.0, 0.05)),
+            angle_rad: 0.0,
+            opening_m: 0.08,
+            grasp_depth_m: depth,
+        };
+        let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
+        assert!(
+            (out.tip_height_m - want).abs() < 2e-3,
+            "{depth:?}: tips at {} m",
+            out.tip_height_m
+        );
+    }
+    let mut scene = Scene::new(SceneParams::default()).unwrap();
+    let bad = dispick_sim::GraspCommand {
+        point_camera_m: camera.world_to_camera(&Point3::new(0.05, 0.0, 0.05)),
+        angle_rad: 0.0,
+        opening_m: 0.08,
+        grasp_depth_m: Some(f64::NAN),
+    };
+    assert!(gripper.execute_grasp(&mut scene, &camera, &bad).is_err());
 }

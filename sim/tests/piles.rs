@@ -100,6 +100,7 @@ fn bad_parameters_are_typed_errors() {
         point_camera_m: Point3::new(f64::NAN, 0.0, 0.5),
         angle_rad: 0.0,
         opening_m: 0.05,
+        grasp_depth_m: None,
     };
     assert!(matches!(
         gripper.execute_grasp(&mut scene, &camera, &nan),
@@ -109,6 +110,7 @@ fn bad_parameters_are_typed_errors() {
         point_camera_m: Point3::new(3.0, 0.0, 0.5),
         angle_rad: 0.0,
         opening_m: 0.05,
+        grasp_depth_m: None,
     };
     assert!(matches!(
         gripper.execute_grasp(&mut scene, &camera, &off),
@@ -153,7 +155,7 @@ proptest! {
         let camera = Camera::default();
         let gripper = Gripper::new(GripperParams::default()).unwrap();
         let z = scene.top_height().min(0.2);
-        let cmd = GraspCommand { point_camera_m: camera.world_to_camera(&Point3::new(x, y, z * 0.5)), angle_rad: a, opening_m: 0.08 };
+        let cmd = GraspCommand { point_camera_m: camera.world_to_camera(&Point3::new(x, y, z * 0.5)), angle_rad: a, opening_m: 0.08, grasp_depth_m: None };
         let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
         prop_assert!(out.sim_seconds.is_finite() && out.robot_seconds > 0.0);
         scene.check_health().unwrap();

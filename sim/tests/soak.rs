@@ -126,6 +126,7 @@ fn grasp_at_object(sim: &Simulation, rng: &mut ChaCha8Rng) -> Option<GraspComman
         point_camera_m: sim.camera().world_to_camera(&target),
         angle_rad: rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
         opening_m: rng.gen_range(0.01..0.12),
+        grasp_depth_m: None,
     })
 }
 
@@ -166,6 +167,7 @@ fn hostile(sim: &Simulation, rng: &mut ChaCha8Rng) -> Result<(), GraspCommand> {
         } else {
             rng.gen_range(0.0..1.0)
         },
+        grasp_depth_m: rng.gen_bool(0.2).then(|| rng.gen_range(-0.1..0.2)),
     })
 }
 
@@ -387,6 +389,7 @@ fn an_unreachable_grasp_is_refused_before_anything_moves() {
             point_camera_m: sim.camera().world_to_camera(&Point3::new(c.x, c.y, z)),
             angle_rad: 0.3,
             opening_m: 0.08,
+            grasp_depth_m: None,
         };
         match sim.grasp_command(&cmd) {
             Err(SimError::Robot(_)) => {

@@ -129,6 +129,7 @@ pub fn grasp_across(scene: &Scene, camera: &Camera, id: ObjectId) -> GraspComman
         point_camera_m: pc,
         angle_rad: axis_cam.y.atan2(axis_cam.x),
         opening_m: width + 0.01,
+        grasp_depth_m: None,
     }
 }
 
