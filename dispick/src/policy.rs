@@ -5,12 +5,13 @@ use serde::{Deserialize, Serialize};
 /// Thresholds and switches of the decision rule.
 ///
 /// The paper does not publish `T_global` and `T_local`. The defaults were calibrated in the
-/// simulator by a 3 x 3 sweep with Disperse+Grasp, 150 grasp attempts per cell
-/// (`dispick experiment threshold-sweep --trials 150 --seed 7`, docs/EXPERIMENTS.md):
-/// `T_global = 2.5`, `T_local = 5.5` had the most successful picks per hour (213 MPPH, GS_wm 60.0 %
-/// [52.0, 67.5]); lower thresholds pushed up to five times per grasp for at most 6 points more
-/// GS_wm. The Feature Congestion scale depends on the scene's textures: recalibrate for a real
-/// set-up.
+/// simulator by a 3 x 3 sweep with Disperse+Grasp on heaps seeded apart from the evaluation
+/// seeds, 150 grasp attempts per cell (`dispick experiment threshold-sweep --trials 150 --seed
+/// 7`, docs/EXPERIMENTS.md): `T_global = 3.0`, `T_local = 6.5` had the most successful picks
+/// per hour (360 MPPH, GS_wm 92.7 % [87.3, 95.9], 10 pushes per 150 grasps); every cell's GS_wm
+/// lies inside the others' intervals, and the cells that push more lose time without gaining
+/// grasp success. The Feature Congestion scale depends on the scene's textures: recalibrate
+/// for a real set-up.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PolicyParams {
@@ -52,8 +53,8 @@ pub struct PolicyParams {
 impl Default for PolicyParams {
     fn default() -> Self {
         PolicyParams {
-            t_global: 2.5,
-            t_local: 5.5,
+            t_global: 3.0,
+            t_local: 6.5,
             top_n: 3,
             max_consecutive_failures: 3,
             disperse: true,

@@ -70,9 +70,9 @@ pub const SWEEP_LCT_M: [f64; 6] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065];
 /// HCT values of the sweep, metres.
 pub const SWEEP_HCT_M: [f64; 5] = [0.005, 0.01, 0.02, 0.03, 0.04];
 /// T_global values of the threshold sweep.
-pub const SWEEP_T_GLOBAL: [f64; 3] = [2.0, 2.5, 3.0];
+pub const SWEEP_T_GLOBAL: [f64; 3] = [2.5, 3.0, 3.5];
 /// T_local values of the threshold sweep.
-pub const SWEEP_T_LOCAL: [f64; 3] = [3.5, 4.5, 5.5];
+pub const SWEEP_T_LOCAL: [f64; 3] = [4.5, 5.5, 6.5];
 /// Seeds of the VGN protocol.
 pub const VGN_SEEDS: u64 = 5;
 
