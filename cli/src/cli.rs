@@ -43,10 +43,10 @@ fn pretty<T: serde::Serialize>(doc: &T) -> Outcome {
 }
 
 /// The simulator subcommands report their errors as one line (exit code 2).
-fn sim(r: Result<serde_json::Value, String>) -> Outcome {
+fn sim(command: &str, r: Result<serde_json::Value, String>) -> Outcome {
     match r {
         Ok(v) => pretty(&v),
-        Err(e) => Err(CliError::option("experiment", e)),
+        Err(e) => Err(CliError::option(command, e)),
     }
 }
 
@@ -55,9 +55,9 @@ pub fn dispatch(cmd: Command) -> Outcome {
     match cmd {
         Command::Plan(a) => pretty(&crate::plan::run(&a)?),
         Command::Clutter(a) => pretty(&crate::clutter_cmd::run(&a)?),
-        Command::Demo(a) => sim(crate::demo::run(&a)),
-        Command::Experiment(a) => sim(crate::experiment::experiment(&a)),
-        Command::Merge(a) => sim(crate::experiment::merge(&a)),
-        Command::FitK(a) => sim(crate::experiment::fit_k(&a)),
+        Command::Demo(a) => sim("demo", crate::demo::run(&a)),
+        Command::Experiment(a) => sim("experiment", crate::experiment::experiment(&a)),
+        Command::Merge(a) => sim("merge", crate::experiment::merge(&a)),
+        Command::FitK(a) => sim("fit-k", crate::experiment::fit_k(&a)),
     }
 }

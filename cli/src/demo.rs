@@ -28,6 +28,10 @@ pub struct DemoArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Simulator settings (TOML with optional `scene`, `pile`, `gripper` and `camera` tables;
+    /// see `dispick experiment --help`).
+    #[arg(long)]
+    pub sim_config: Option<PathBuf>,
 }
 
 /// Runs the demo; returns the JSON summary.
@@ -61,6 +65,9 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     };
     if let Some(l) = library {
         setup.library = l;
+    }
+    if let Some(p) = &a.sim_config {
+        setup.sim = crate::limits::load_sim_config(p)?.0;
     }
     let labels = HeapLabels {
         experiment: "demo".into(),

@@ -56,6 +56,12 @@ pub struct ExperimentArgs {
     /// VGN; singles always one).
     #[arg(long, value_parser = crate::limits::parse_objects_per_heap)]
     pub objects_per_heap: Option<(usize, usize)>,
+    /// Simulator settings (TOML with optional `scene`, `pile`, `gripper` and `camera` tables,
+    /// the fields of `dispick_sim::SimConfig`): the gripper, the camera (scaled to
+    /// `--resolution`), the table and the pile's drop settings. The object count stays the
+    /// protocol's (or `--objects-per-heap`).
+    #[arg(long)]
+    pub sim_config: Option<PathBuf>,
 }
 
 /// Runs an experiment (this shard) and, for a whole run, writes its summary, table and plots.
@@ -73,6 +79,14 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
     if let Some(dir) = &a.objects {
         setup.library = crate::limits::load_objects(dir)?;
     }
+    let sim_config_text = match &a.sim_config {
+        Some(p) => {
+            let (sim, text) = crate::limits::load_sim_config(p)?;
+            setup.sim = sim;
+            Some(text)
+        }
+        None => None,
+    };
     let config = match &a.config {
         Some(p) => Some(
             ParamFile::parse(
@@ -96,6 +110,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<serde_json::Value, String> {
         threads: a.threads,
         setup,
         objects_source: a.objects.as_ref().map(|d| d.display().to_string()),
+        sim_config_text,
         only: a.only.clone(),
         config,
         command: std::env::args().collect::<Vec<_>>().join(" "),

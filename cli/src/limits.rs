@@ -79,6 +79,45 @@ pub fn load_objects(
         .map_err(|e| format!("--objects: {e}"))
 }
 
+/// Reads a `--sim-config` TOML file (tables `scene`, `pile`, `gripper`, `camera`; what it leaves
+/// out keeps the default) into a checked [`dispick_sim::SimConfig`], with the file's text for
+/// the run's manifest. A key the configuration does not have is an error (a typo would
+/// otherwise be ignored silently), and so is a value the simulator refuses.
+pub fn load_sim_config(path: &std::path::Path) -> Result<(dispick_sim::SimConfig, String), String> {
+    let name = format!("--sim-config {}", path.display());
+    let text = dispick::core::read_text_capped(path, "simulator configuration")
+        .map_err(|e| format!("{name}: {e}"))?;
+    let given: toml::Value = toml::from_str(&text).map_err(|e| format!("{name}: {e}"))?;
+    let config: dispick_sim::SimConfig =
+        toml::from_str(&text).map_err(|e| format!("{name}: {e}"))?;
+    let known = toml::Value::try_from(&config).map_err(|e| format!("{name}: {e}"))?;
+    if let Some(key) = unknown_key(&given, &known, "") {
+        return Err(format!("{name}: unknown setting `{key}`"));
+    }
+    dispick_sim::Simulation::new(config.clone()).map_err(|e| format!("{name}: {e}"))?;
+    Ok((config, text))
+}
+
+/// The first key of `given` (a dotted path) that `known` does not have, tables recursively.
+/// `known` is the configuration parsed from `given` and written back: every key the
+/// configuration understood is in it (set options included), every other one is not.
+fn unknown_key(given: &toml::Value, known: &toml::Value, prefix: &str) -> Option<String> {
+    let (toml::Value::Table(g), toml::Value::Table(k)) = (given, known) else {
+        return None;
+    };
+    g.iter().find_map(|(key, v)| {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match k.get(key) {
+            None => Some(path),
+            Some(kv) => unknown_key(v, kv, &path),
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -189,3 +189,66 @@ fn demo_clears_a_small_heap_and_writes_pictures() {
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn a_sim_config_sets_the_cell_and_is_checked() {
+    let dir = tmp("simcfg");
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let empty = write("empty.toml", "");
+    let weak = write("weak.toml", "[gripper]\ngrip_force_n = 2.0\n");
+    let run = |cfg: Option<&Path>, out: &str| {
+        let out = dir.join(out);
+        let mut c = dispick();
+        c.args(ARGS).arg("--out").arg(&out).arg("--quiet");
+        if let Some(p) = cfg {
+            c.arg("--sim-config").arg(p);
+        }
+        run_ok(&mut c);
+        out
+    };
+    // An empty file is the default cell: the same trials.
+    let a = run(None, "default");
+    let b = run(Some(&empty), "empty");
+    assert_eq!(
+        canonical(&a.join("trials.jsonl")),
+        canonical(&b.join("trials.jsonl"))
+    );
+    // A 2 N grip is a different cell: recorded in the manifest, and the run differs.
+    let c = run(Some(&weak), "weak");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(c.join("manifest.json")).unwrap()).unwrap();
+    assert!(
+        manifest["sim_config"]
+            .as_str()
+            .is_some_and(|t| t.contains("grip_force_n"))
+    );
+    assert_ne!(
+        canonical(&a.join("trials.jsonl")),
+        canonical(&c.join("trials.jsonl"))
+    );
+    // A typo and a value the simulator refuses are errors that name the setting.
+    for (text, needle) in [
+        ("[gripper]\ngrip_forse_n = 20.0\n", "gripper.grip_forse_n"),
+        ("[gripper]\ngrip_force_n = -1.0\n", "grip_force_n"),
+        ("[gripper\n", "sim-config"),
+    ] {
+        let bad = write("bad.toml", text);
+        let out = dispick()
+            .args(ARGS)
+            .arg("--out")
+            .arg(dir.join("bad"))
+            .arg("--sim-config")
+            .arg(&bad)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{text:?} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{text:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,7 +5,7 @@ use crate::records::TrialRecord;
 use dispick::core::{Decision, Outcome, Pixel, Policy, RgbdFrame};
 use dispick::{DecisionTrace, Picker};
 use dispick_sim::{
-    Camera, GraspCause, NO_OBJECT, ObjectId, ObjectSpec, PileParams, Scene, SimConfig, SimError,
+    GraspCause, NO_OBJECT, ObjectId, ObjectSpec, PileParams, Scene, SimConfig, SimError,
     Simulation, heap_seed, pile_kinds, ycb_library,
 };
 use std::any::Any;
@@ -76,6 +76,10 @@ pub struct HeapSetup {
     pub resolution: (u32, u32),
     /// The object set heaps are drawn from (default: the YCB-like library).
     pub library: Arc<[ObjectSpec]>,
+    /// The simulated cell: scene, gripper, camera and pile settings (`--sim-config`). The
+    /// camera is scaled to `resolution`; the pile's object count comes from the protocol (or
+    /// `objects`) and, for singles, its kinds too; every other setting is taken as given.
+    pub sim: SimConfig,
 }
 
 impl Default for HeapSetup {
@@ -85,6 +89,7 @@ impl Default for HeapSetup {
             objects: None,
             resolution: (640, 480),
             library: default_library(),
+            sim: SimConfig::default(),
         }
     }
 }
@@ -156,25 +161,34 @@ pub fn run_heap<P: Policy + 'static>(
     Ok(records)
 }
 
-/// The simulated cell of one heap: the default scene, gripper and camera at `resolution`, and
-/// the heap's pile (singles: one object of the kind `heap mod K`).
+/// The simulated cell of one heap: `setup.sim` with the camera at `resolution`, and the heap's
+/// pile (singles: one object of the kind `heap mod K`).
 fn heap_simulation(setup: &HeapSetup, heap: u64) -> std::result::Result<Simulation, String> {
-    let mut pile = setup.protocol.pile(setup.objects);
+    let base = &setup.sim;
+    let count = setup.protocol.pile(setup.objects);
+    let mut pile = PileParams {
+        count_min: count.count_min,
+        count_max: count.count_max,
+        ..base.pile.clone()
+    };
     if setup.protocol == Protocol::Singles {
         let kinds = pile_kinds(&setup.library, &pile).map_err(|e| e.to_string())?;
         let kind = &kinds[(heap % kinds.len().max(1) as u64) as usize];
         pile = PileParams {
             kinds: Some(vec![kind.name.clone()]),
-            ..PileParams::with_count(1)
+            count_min: 1,
+            count_max: 1,
+            ..pile
         };
     }
-    let camera = Camera::default()
+    let camera = base
+        .camera
         .scaled(setup.resolution.0, setup.resolution.1)
         .map_err(|e| e.to_string())?;
     let config = SimConfig {
         camera,
         pile,
-        ..SimConfig::default()
+        ..base.clone()
     };
     Simulation::with_shared_library(config, setup.library.clone()).map_err(|e| e.to_string())
 }

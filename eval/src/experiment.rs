@@ -34,6 +34,9 @@ pub struct RunSpec {
     /// Where `setup.library` came from (`--objects DIR`), for the manifest; `None` for the
     /// built-in library.
     pub objects_source: Option<String>,
+    /// The text of the simulator configuration `setup.sim` was read from (`--sim-config`), for
+    /// the manifest; `None` for the defaults.
+    pub sim_config_text: Option<String>,
     /// Only these configurations (comma-separated labels, as `--only` takes them).
     pub only: Option<String>,
     /// Parameter overrides for the variant-based configurations.
@@ -110,6 +113,7 @@ pub fn run_experiment(
     manifest.config = spec.config.as_ref().map(|c| c.text.clone());
     manifest.objects = spec.objects_source.clone();
     manifest.objects_per_heap = spec.setup.objects.map(|(a, b)| [a, b]);
+    manifest.sim_config = spec.sim_config_text.clone();
     if !spec.resume && out.join("trials.jsonl").exists() {
         return Err(EvalError::InvalidArgument(format!(
             "{} exists: pass --resume to continue it or choose another --out",

@@ -73,6 +73,9 @@ pub struct Manifest {
     /// Objects per heap (`--objects-per-heap A..B`; `None`: the protocol's count).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub objects_per_heap: Option<[usize; 2]>,
+    /// The text of the `--sim-config` file the run used (scene, gripper, camera, pile), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sim_config: Option<String>,
     /// For a merge output: the folders merged.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged_from: Vec<String>,
@@ -111,6 +114,7 @@ impl Manifest {
             config: None,
             objects: None,
             objects_per_heap: None,
+            sim_config: None,
             merged_from: Vec::new(),
         }
     }
@@ -199,6 +203,9 @@ impl Manifest {
                 self.objects.as_deref().unwrap_or("(built-in)"),
                 other.objects.as_deref().unwrap_or("(built-in)")
             ));
+        }
+        if self.sim_config != other.sim_config {
+            d.push("--sim-config files differ".to_string());
         }
         if self.objects_per_heap != other.objects_per_heap {
             d.push(format!(
@@ -362,6 +369,7 @@ mod tests {
             config: None,
             objects: None,
             objects_per_heap: None,
+            sim_config: None,
             merged_from: Vec::new(),
         }
     }
