@@ -1,0 +1,184 @@
+//! Colour clutter of one level (spec §5).
+
+use super::buffers::grow;
+use super::plan::LevelPlan;
+use super::rows::{xrow, yrow, yrow2};
+use super::stream::{Rings, bands, ring_cap, ring_taps, ring_taps2, y_hi};
+use crate::op;
+use pulp::{Arch, Simd, WithSimd};
+
+/// Colour clutter of one level (spec §5), f64 throughout.
+pub(super) fn colour_level(
+    arch: Arch,
+    par: bool,
+    lp: &LevelPlan,
+    lab: &[Vec<f64>; 3],
+    rings: &mut Rings,
+    out: &mut [f32],
+) {
+    const NM: usize = 9;
+    let (w, h) = (lp.w, lp.h);
+    let [l, a, b] = lab;
+    bands(par, out, w, h, rings, |o0, rows, rg| {
+        let Rings {
+            c64: ring,
+            scratch: s,
+            ..
+        } = rg;
+        ring.reset(ring_cap(&lp.col_y), NM * w, op::y_taps(&lp.col_y, o0).0);
+        let n_rows = rows.len() / w;
+        let mut i = 0;
+        while i < n_rows {
+            let o = o0 + i;
+            let two = i + 1 < n_rows;
+            while ring.next < y_hi(&lp.col_y, if two { o + 1 } else { o }) {
+                let y = ring.next;
+                grow(&mut s.a64, NM * w);
+                let r = y * w..(y + 1) * w;
+                arch.dispatch(ColourProducts {
+                    l: &l[r.clone()],
+                    a: &a[r.clone()],
+                    b: &b[r],
+                    p: &mut s.a64[..NM * w],
+                });
+                let slot = ring.slot_mut(y);
+                for m in 0..NM {
+                    xrow(
+                        arch,
+                        &lp.col_x,
+                        &s.a64[m * w..(m + 1) * w],
+                        &mut slot[m * w..(m + 1) * w],
+                    );
+                }
+                ring.next += 1;
+            }
+            grow(&mut s.b64, NM * w);
+            if two {
+                grow(&mut s.c64, NM * w);
+                for m in 0..NM {
+                    s.q64.clear();
+                    ring_taps2(&mut s.q64, &lp.col_y, o, ring, m, w);
+                    let (da, db) = (
+                        &mut s.b64[m * w..(m + 1) * w],
+                        &mut s.c64[m * w..(m + 1) * w],
+                    );
+                    yrow2(arch, &s.q64, ring.data(), da, db);
+                }
+                let (ra, rb) = rows[i * w..(i + 2) * w].split_at_mut(w);
+                arch.dispatch(ColourFin {
+                    e: &s.b64[..NM * w],
+                    out: ra,
+                });
+                arch.dispatch(ColourFin {
+                    e: &s.c64[..NM * w],
+                    out: rb,
+                });
+                i += 2;
+            } else {
+                for m in 0..NM {
+                    s.p64.clear();
+                    ring_taps(&mut s.p64, &lp.col_y, o, ring, m, w);
+                    yrow(arch, &s.p64, ring.data(), &mut s.b64[m * w..(m + 1) * w]);
+                }
+                let row = &mut rows[i * w..(i + 1) * w];
+                arch.dispatch(ColourFin {
+                    e: &s.b64[..NM * w],
+                    out: row,
+                });
+                i += 1;
+            }
+        }
+    });
+}
+
+/// L, a, b rows → the 9 rows L, a, b, L², a², b², La, Lb, ab.
+pub(super) struct ColourProducts<'a> {
+    pub(super) l: &'a [f64],
+    pub(super) a: &'a [f64],
+    pub(super) b: &'a [f64],
+    pub(super) p: &'a mut [f64],
+}
+impl WithSimd for ColourProducts<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let w = self.l.len();
+        let mut it = self.p.chunks_exact_mut(w);
+        let mut nx = || it.next().expect("9 rows");
+        let (p0, p1, p2, p3, p4, p5, p6, p7, p8) =
+            (nx(), nx(), nx(), nx(), nx(), nx(), nx(), nx(), nx());
+        let (l, a, b) = (self.l, &self.a[..w], &self.b[..w]);
+        for x in 0..w {
+            let (lv, av, bv) = (l[x], a[x], b[x]);
+            p0[x] = lv;
+            p1[x] = av;
+            p2[x] = bv;
+            p3[x] = lv * lv;
+            p4[x] = av * av;
+            p5[x] = bv * bv;
+            p6[x] = lv * av;
+            p7[x] = lv * bv;
+            p8[x] = av * bv;
+        }
+    }
+}
+
+/// Colour covariance determinant → `det^(1/6)`, element-wise over the 9 blurred rows.
+pub(super) struct ColourFin<'a> {
+    pub(super) e: &'a [f64],
+    pub(super) out: &'a mut [f32],
+}
+impl WithSimd for ColourFin<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        const DL2: f64 = 0.0007 * 0.0007;
+        const DA2: f64 = 0.1 * 0.1;
+        const DB2: f64 = 0.05 * 0.05;
+        let w = self.out.len();
+        let r = |m: usize| &self.e[m * w..(m + 1) * w];
+        let (el, ea, eb, ell, eaa, ebb, ela, elb, eab) =
+            (r(0), r(1), r(2), r(3), r(4), r(5), r(6), r(7), r(8));
+        for x in 0..w {
+            let (ml, ma, mb) = (el[x], ea[x], eb[x]);
+            let cll = ell[x] - ml * ml + DL2;
+            let caa = eaa[x] - ma * ma + DA2;
+            let cbb = ebb[x] - mb * mb + DB2;
+            let cla = ela[x] - ml * ma;
+            let clb = elb[x] - ml * mb;
+            let cab = eab[x] - ma * mb;
+            let det = cll * (caa * cbb - cab * cab) - cla * (cla * cbb - cab * clb)
+                + clb * (cla * cab - caa * clb);
+            self.out[x] = cbrt_fast(det.max(0.0).sqrt()) as f32;
+        }
+    }
+}
+
+/// Cube root of `x ≥ 0` to ~1e-14 relative: the reciprocal cube root `r` from a bit-level
+/// guess (≤ 3.5 % off) and 4 division-free Newton steps `r += r(1 − x r³)/3`, then `x r²`.
+/// libm's `cbrt` (and Newton on the cube root itself, one division per step) were a measurable
+/// share of the frame time.  Branch-free so that it vectorises; `x = 0` (and subnormal `x`)
+/// give 0.
+#[inline(always)]
+pub(super) fn cbrt_fast(x: f64) -> f64 {
+    let pos = x >= f64::MIN_POSITIVE;
+    let xs = if pos { x } else { 1.0 };
+    let mut r = f64::from_bits(0x553E_F0FF_289D_D796 - xs.to_bits() / 3);
+    for _ in 0..4 {
+        r += r * (1.0 - xs * r * r * r) * (1.0 / 3.0);
+    }
+    if pos { xs * r * r } else { 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn cbrt_fast_is_accurate() {
+        for &x in &[1e-30, 1.2e-11, 3.3e-7, 0.5, 1.0, 2.0, 27.0, 1e6, 1e300] {
+            let (a, b) = (cbrt_fast(x), f64::cbrt(x));
+            assert!(((a - b) / b).abs() < 1e-13, "{x}: {a} vs {b}");
+        }
+        assert_eq!(cbrt_fast(0.0), 0.0);
+    }
+}

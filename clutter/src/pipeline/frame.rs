@@ -1,0 +1,163 @@
+//! One frame: Lab, the pyramid, the three features per level, the collapse and the FC sum.
+
+use super::buffers::{Buffers, LevelBufs, buf, grow, resize};
+use super::colour::colour_level;
+use super::contrast::contrast_level;
+use super::orientation::orient_level;
+use super::plan::shared_plan;
+use super::rows::{push_taps, xrow, yrow};
+use super::stream::for_rows;
+use crate::params::FcParams;
+use pulp::{Arch, Simd, WithSimd};
+
+pub(super) struct LabRows<'a> {
+    pub(super) t: &'a crate::lab::LabTables,
+    pub(super) rgb: &'a [u8],
+    pub(super) l: &'a mut [f64],
+    pub(super) a: &'a mut [f64],
+    pub(super) b: &'a mut [f64],
+}
+impl WithSimd for LabRows<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        crate::lab::lab_rows(self.t, self.rgb, self.l, self.a, self.b);
+    }
+}
+
+/// Compute everything for an RGB image of `w × h` (interleaved u8 RGB) into `b`.
+pub(crate) fn compute(
+    arch: Arch,
+    par: bool,
+    p: &FcParams,
+    rgb: &[u8],
+    w: usize,
+    h: usize,
+    b: &mut Buffers,
+) {
+    if b.plan
+        .as_ref()
+        .is_none_or(|pl| pl.w != w || pl.h != h || pl.params != *p)
+    {
+        b.plan = Some(shared_plan(p, w, h));
+    }
+    let Buffers {
+        plan,
+        levels,
+        t64,
+        t32,
+        rings,
+        scratch,
+        collapsed,
+        fc,
+    } = b;
+    let plan = plan.as_ref().expect("plan set above");
+    let nl = plan.levels.len();
+    levels.resize_with(nl, LevelBufs::default);
+
+    // Lab at level 0 (bit-identical table form of the conversion; tables built once).
+    static LAB: std::sync::OnceLock<crate::lab::LabTables> = std::sync::OnceLock::new();
+    let tables = LAB.get_or_init(crate::lab::LabTables::new);
+    {
+        let n = w * h;
+        for c in levels[0].lab.iter_mut() {
+            resize(c, n);
+        }
+        let [l, a, bb] = &mut levels[0].lab;
+        arch.dispatch(LabRows {
+            t: tables,
+            rgb,
+            l,
+            a,
+            b: bb,
+        });
+    }
+    // Pyramid.
+    for k in 0..nl.saturating_sub(1) {
+        let lp = &plan.levels[k];
+        let (nw, nh) = (lp.w.div_ceil(2), lp.h.div_ceil(2));
+        let (_, py) = lp.pyr.as_ref().expect("not the last level");
+        let (cur, rest) = levels.split_at_mut(k + 1);
+        for c in 0..3 {
+            let src = &cur[k].lab[c];
+            let tb = buf(t64, lp.h * nw);
+            for_rows(par, tb, nw, scratch, |y, row, s| {
+                // Full-resolution filter (vectorised), then keep the even samples.
+                grow(&mut s.a64, lp.w);
+                xrow(
+                    arch,
+                    &lp.pyr_full_x,
+                    &src[y * lp.w..(y + 1) * lp.w],
+                    &mut s.a64[..lp.w],
+                );
+                for (d, v) in row.iter_mut().zip(s.a64.iter().step_by(2)) {
+                    *d = *v;
+                }
+            });
+            let dst = &mut rest[0].lab[c];
+            resize(dst, nw * nh);
+            let t = &*tb;
+            for_rows(par, dst, nw, scratch, |o, row, s| {
+                s.p64.clear();
+                push_taps(&mut s.p64, py, o, 0, 1, nw, 1.0);
+                yrow(arch, &s.p64, t, row);
+            });
+        }
+    }
+    // Features per level.
+    for k in 0..nl {
+        let lp = &plan.levels[k];
+        let lb = &mut levels[k];
+        for f in lb.feat.iter_mut() {
+            resize(f, lp.w * lp.h);
+        }
+        let [fcol, fcon, fori] = &mut lb.feat;
+        colour_level(arch, par, lp, &lb.lab, rings, fcol);
+        contrast_level(arch, par, lp, &lb.lab[0], rings, fcon);
+        orient_level(arch, par, lp, &lb.lab[0], rings, fori);
+    }
+    // Collapse.
+    for (fi, out) in collapsed.iter_mut().enumerate() {
+        resize(out, w * h);
+        out.copy_from_slice(&levels[0].feat[fi]);
+        for k in 1..nl {
+            let lp = &plan.levels[k];
+            let (ux, uy) = lp.up.as_ref().expect("level > 0");
+            let (cw, ch) = (ux.n_out, uy.n_out);
+            let src = &levels[k].feat[fi];
+            let tb = buf(t32, lp.h * cw);
+            for_rows(par, tb, cw, scratch, |y, row, s| {
+                // Zero-insert + 5-tap filter, once per level step, then crop.
+                let mut n = lp.w;
+                grow(&mut s.b32, lp.w << k);
+                s.b32[..n].copy_from_slice(&src[y * lp.w..(y + 1) * lp.w]);
+                for step in &lp.up_x_steps {
+                    grow(&mut s.a32, 2 * n);
+                    for (pair, &v) in s.a32[..2 * n].chunks_exact_mut(2).zip(&s.b32[..n]) {
+                        pair[0] = v;
+                        pair[1] = 0.0;
+                    }
+                    xrow(arch, step, &s.a32[..2 * n], &mut s.b32[..2 * n]);
+                    n *= 2;
+                }
+                row.copy_from_slice(&s.b32[..cw]);
+            });
+            let t = &*tb;
+            for_rows(par, &mut out[..ch * w], w, scratch, |o, row, s| {
+                s.p32.clear();
+                push_taps(&mut s.p32, uy, o, 0, 1, cw, 1.0);
+                grow(&mut s.a32, cw);
+                yrow(arch, &s.p32, t, &mut s.a32[..cw]);
+                for (m, &u) in row[..cw].iter_mut().zip(&s.a32) {
+                    *m = m.max(u);
+                }
+            });
+        }
+    }
+    resize(fc, w * h);
+    let [c0, c1, c2] = &*collapsed;
+    let (k0, k1, k2) = (1.0 / 0.2088, 1.0 / 0.0660, 1.0 / 0.0269);
+    for i in 0..w * h {
+        fc[i] = (f64::from(c0[i]) * k0 + f64::from(c1[i]) * k1 + f64::from(c2[i]) * k2) as f32;
+    }
+}
