@@ -324,13 +324,15 @@ mod tests {
                 }
             }
         }
+        use kernels::derived;
+        let (kr, kl, kh, kv) = (derived::r(), derived::l(), derived::h(), derived::v());
         for y in 0..n {
             for x in 0..n {
-                assert!((r[y][x] - kernels::ORIENT_R[y][x]).abs() < 1e-15);
-                assert!((l[y][x] - kernels::ORIENT_L[y][x]).abs() < 1e-15);
+                assert!((r[y][x] - kr[y][x]).abs() < 1e-15);
+                assert!((l[y][x] - kl[y][x]).abs() < 1e-15);
                 let hv = kernels::H_Y[y] * kernels::H_X[x];
-                assert!((hv - kernels::ORIENT_H[y][x]).abs() < 1e-15);
-                assert_eq!(kernels::ORIENT_V[y][x], kernels::ORIENT_H[x][y]);
+                assert!((hv - kh[y][x]).abs() < 1e-15);
+                assert_eq!(kv[y][x], kh[x][y]);
             }
         }
     }
