@@ -31,6 +31,12 @@
 //! reference's own greyscale path is broken (spec §10 item 8), so this is the only meaningful
 //! reading.
 //!
+//! ## Features
+//!
+//! * `parallel` (off by default): rows and bands of rows run on the [rayon](https://docs.rs/rayon)
+//!   pool. The output is bit-identical to the single-threaded build (each row is computed the
+//!   same way); [`FeatureCongestion::with_parallel`] switches it off at run time.
+//!
 //! Not for: the Subband Entropy clutter measure of the same package, displaying maps (the
 //! `fcm` example writes a heat-map PNG), or the MATLAB original's variant (spec §10).
 
@@ -88,7 +94,7 @@ impl std::fmt::Debug for FeatureCongestion {
 }
 
 /// Reusable buffers and per-size operators of [`FeatureCongestion`]: after the first frame of a
-/// given size, [`FeatureCongestion::compute`] allocates nothing (with the `rayon` feature the
+/// given size, [`FeatureCongestion::compute`] allocates nothing (with the `parallel` feature the
 /// worker threads keep small per-task row buffers).
 #[derive(Default)]
 pub struct FcWorkspace {
@@ -152,12 +158,12 @@ impl FeatureCongestion {
         Ok(FeatureCongestion {
             params,
             arch: pulp::Arch::new(),
-            parallel: cfg!(feature = "rayon"),
+            parallel: cfg!(feature = "parallel"),
             cache: std::sync::Mutex::new(FcWorkspace::new()),
         })
     }
 
-    /// With the `rayon` feature, whether rows run on the rayon pool (default `true`); the output
+    /// With the `parallel` feature, whether rows run on the rayon pool (default `true`); the output
     /// is identical either way.  Without the feature this has no effect.
     pub fn with_parallel(mut self, parallel: bool) -> Self {
         self.parallel = parallel;

@@ -1,4 +1,4 @@
-//! Behaviour of the public API: floor value, bad input, workspace reuse, the trait, rayon.
+//! Behaviour of the public API: floor value, bad input, workspace reuse, the trait, the `parallel` feature.
 
 mod common;
 
@@ -163,7 +163,7 @@ fn workspace_reuse_and_trait_give_the_same_maps() {
 
 #[test]
 fn parallel_and_sequential_outputs_are_identical() {
-    // Without the `rayon` feature both run the same sequential code; with it, this is the
+    // Without the `parallel` feature both run the same sequential code; with it, this is the
     // identity check of the parallel path.
     let seq = model().with_parallel(false);
     let par = model().with_parallel(true);

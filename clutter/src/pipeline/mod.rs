@@ -4,7 +4,7 @@
 //!   per process and size);
 //! * [`buffers`]: the workspace buffers reused from frame to frame;
 //! * [`stream`]: ring buffers of x-pass rows for the column passes, and the row / band drivers
-//!   (parallel with the `rayon` feature, same output);
+//!   (parallel with the `parallel` feature, same output);
 //! * [`rows`]: SIMD dispatch of the row and column passes onto the kernels of [`crate::op`];
 //! * [`colour`], [`contrast`], [`orientation`]: the three features of one level (spec §5–§7);
 //! * [`frame`]: one frame — Lab, pyramid, features per level, collapse, FC.

@@ -4,7 +4,8 @@
 use super::buffers::{Scratch, grow};
 use crate::op::{self, Op1d, Real};
 
-/// the rows run in parallel (the per-row computation is the same, so is the output).
+/// Calls `f(row_index, row, scratch)` on each `row_len` chunk of `dst`; with the `parallel`
+/// feature the rows run in parallel (the per-row computation is the same, so is the output).
 pub(super) fn for_rows<T: Send>(
     par: bool,
     dst: &mut [T],
@@ -12,7 +13,7 @@ pub(super) fn for_rows<T: Send>(
     scratch: &mut Scratch,
     f: impl Fn(usize, &mut [T], &mut Scratch) + Sync + Send,
 ) {
-    #[cfg(feature = "rayon")]
+    #[cfg(feature = "parallel")]
     if par {
         use rayon::prelude::*;
         dst.par_chunks_mut(row_len)
@@ -128,7 +129,7 @@ pub(super) struct Rings {
 }
 
 /// Runs `f(first_row, rows_of_out, rings)` over bands of output rows.  Sequentially one band
-/// covers the map and uses `rings`; with `rayon` bands run in parallel with their own rings.
+/// covers the map and uses `rings`; with the `parallel` feature bands run in parallel with their own rings.
 /// Every output row is computed the same way in both cases, so the output is identical.
 pub(super) fn bands(
     par: bool,
@@ -138,7 +139,7 @@ pub(super) fn bands(
     rings: &mut Rings,
     f: impl Fn(usize, &mut [f32], &mut Rings) + Sync + Send,
 ) {
-    #[cfg(feature = "rayon")]
+    #[cfg(feature = "parallel")]
     if par {
         use rayon::prelude::*;
         let n = rayon::current_num_threads().max(1) * 2;
