@@ -502,6 +502,56 @@ pub(crate) fn gather2<T: Real, const B: usize, const FMA: bool>(
     }
 }
 
+/// Four column-pass outputs at once: row `r` of the block, `dst[r·stride ..][..n]`, is
+/// `Σ w[r] · src[off + x]` over `taps = (w, off)` (the union of the four rows' taps, zero
+/// weights where a row does not read an input row).  Each loaded input feeds four accumulators
+/// (a quarter of the loads of four [`gather`] calls).  A zero-weight multiply-add leaves its
+/// accumulator unchanged, so every row is the same as computed by [`gather`] or [`gather2`].
+#[inline(always)]
+pub(crate) fn gather4<T: Real, const B: usize, const FMA: bool>(
+    taps: &[([T; 4], usize)],
+    src: &[T],
+    dst: &mut [T],
+    n: usize,
+    stride: usize,
+) {
+    if n < B {
+        for x in 0..n {
+            let mut acc = [T::ZERO; 4];
+            for &(ws, off) in taps {
+                let v = src[off + x];
+                for r in 0..4 {
+                    acc[r] = madd::<T, FMA>(ws[r], v, acc[r]);
+                }
+            }
+            for r in 0..4 {
+                dst[r * stride + x] = acc[r];
+            }
+        }
+        return;
+    }
+    let mut c = 0;
+    loop {
+        let mut acc = [[T::ZERO; B]; 4];
+        for &(ws, off) in taps {
+            let xs: &[T; B] = src[off + c..off + c + B].try_into().expect("block");
+            for r in 0..4 {
+                let w = ws[r];
+                for j in 0..B {
+                    acc[r][j] = madd::<T, FMA>(w, xs[j], acc[r][j]);
+                }
+            }
+        }
+        for r in 0..4 {
+            dst[r * stride + c..r * stride + c + B].copy_from_slice(&acc[r]);
+        }
+        if c + B == n {
+            break;
+        }
+        c = (c + B).min(n - B);
+    }
+}
+
 /// All outputs of a padded-form operator through the interior kernel.
 #[inline(always)]
 fn padded_row<T: Real, const B: usize, const FMA: bool>(
@@ -532,7 +582,25 @@ fn padded_row<T: Real, const B: usize, const FMA: bool>(
             }
         }
     }
-    let p = &*p;
+    padded_core::<T, B, FMA>(op, p, dst);
+}
+
+/// Whether [`apply_row`] with blocks of `B` runs `op` through [`padded_core`] (zero padding).
+#[inline(always)]
+pub(crate) fn zero_padded<T: Real>(op: &Op1d<T>, b: usize) -> bool {
+    matches!(op.pad, Pad::Zero(_)) && op.n_out >= b
+}
+
+/// The padded-form computation of [`padded_row`] on a row `p` already extended by
+/// `kernel.len() / 2` samples on each side (zeros for [`Pad::Zero`], reflected for
+/// [`Pad::Reflect`]): callers that write their rows into such a layout skip the copy.
+#[inline(always)]
+pub(crate) fn padded_core<T: Real, const B: usize, const FMA: bool>(
+    op: &Op1d<T>,
+    p: &[T],
+    dst: &mut [T],
+) {
+    let k = &op.kernel[..];
     let m = op.n_out;
     let mut o = 0;
     loop {

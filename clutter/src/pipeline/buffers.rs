@@ -15,8 +15,9 @@ pub(super) struct Scratch {
     pub(super) p32: Vec<(f32, usize)>,
     pub(super) q64: Vec<(f64, f64, usize)>,
     pub(super) q32: Vec<(f32, f32, usize)>,
+    pub(super) t4_64: Vec<([f64; 4], usize)>,
+    pub(super) t4_32: Vec<([f32; 4], usize)>,
     pub(super) c64: Vec<f64>,
-    pub(super) c32: Vec<f32>,
     pub(super) ring64: Ring<f64>,
 }
 

@@ -2,8 +2,8 @@
 
 use super::buffers::grow;
 use super::plan::LevelPlan;
-use super::rows::{xrow, yrow, yrow2};
-use super::stream::{Rings, bands, ring_cap, ring_taps, ring_taps2, y_hi};
+use super::rows::{xrow_zp, yrow, yrow2, yrow4};
+use super::stream::{Rings, bands, ring_cap_rows, ring_taps, ring_taps2, ring_taps4, y_hi};
 use crate::op;
 use pulp::{Arch, Simd, WithSimd};
 
@@ -19,41 +19,70 @@ pub(super) fn colour_level(
     const NM: usize = 9;
     let (w, h) = (lp.w, lp.h);
     let [l, a, b] = lab;
+    // Product rows carry the x-pass's zero padding (no copy into a padded row).
+    let hs = lp.col_x.kernel.len() / 2;
+    let pw = w + 2 * hs;
     bands(par, out, w, h, rings, |o0, rows, rg| {
         let Rings {
             c64: ring,
             scratch: s,
             ..
         } = rg;
-        ring.reset(ring_cap(&lp.col_y), NM * w, op::y_taps(&lp.col_y, o0).0);
+        ring.reset(
+            ring_cap_rows(&lp.col_y, 4),
+            NM * w,
+            op::y_taps(&lp.col_y, o0).0,
+        );
         let n_rows = rows.len() / w;
         let mut i = 0;
         while i < n_rows {
             let o = o0 + i;
-            let two = i + 1 < n_rows;
-            while ring.next < y_hi(&lp.col_y, if two { o + 1 } else { o }) {
+            // Output rows per column pass: 4, 2 or 1 (same values either way).
+            let nr = if i + 4 <= n_rows {
+                4
+            } else if i + 2 <= n_rows {
+                2
+            } else {
+                1
+            };
+            while ring.next < y_hi(&lp.col_y, o + nr - 1) {
                 let y = ring.next;
-                grow(&mut s.a64, NM * w);
+                grow(&mut s.a64, NM * pw);
                 let r = y * w..(y + 1) * w;
                 arch.dispatch(ColourProducts {
                     l: &l[r.clone()],
                     a: &a[r.clone()],
                     b: &b[r],
-                    p: &mut s.a64[..NM * w],
+                    p: &mut s.a64[..NM * pw],
+                    hs,
                 });
                 let slot = ring.slot_mut(y);
                 for m in 0..NM {
-                    xrow(
+                    xrow_zp(
                         arch,
                         &lp.col_x,
-                        &s.a64[m * w..(m + 1) * w],
+                        &s.a64[m * pw..(m + 1) * pw],
                         &mut slot[m * w..(m + 1) * w],
                     );
                 }
                 ring.next += 1;
             }
-            grow(&mut s.b64, NM * w);
-            if two {
+            grow(&mut s.b64, 4 * NM * w);
+            if nr == 4 {
+                for m in 0..NM {
+                    s.t4_64.clear();
+                    ring_taps4(&mut s.t4_64, &lp.col_y, o, ring, m, w);
+                    let dst = &mut s.b64[m * w..4 * NM * w];
+                    yrow4(arch, &s.t4_64, ring.data(), dst, w, NM * w);
+                }
+                for r in 0..4 {
+                    arch.dispatch(ColourFin {
+                        e: &s.b64[r * NM * w..(r + 1) * NM * w],
+                        out: &mut rows[(i + r) * w..(i + r + 1) * w],
+                    });
+                }
+                i += 4;
+            } else if nr == 2 {
                 grow(&mut s.c64, NM * w);
                 for m in 0..NM {
                     s.q64.clear();
@@ -91,19 +120,25 @@ pub(super) fn colour_level(
     });
 }
 
-/// L, a, b rows → the 9 rows L, a, b, L², a², b², La, Lb, ab.
+/// L, a, b rows → the 9 rows L, a, b, L², a², b², La, Lb, ab, each stored with `hs` zeros on
+/// both sides (the layout [`xrow_zp`] reads).
 pub(super) struct ColourProducts<'a> {
     pub(super) l: &'a [f64],
     pub(super) a: &'a [f64],
     pub(super) b: &'a [f64],
     pub(super) p: &'a mut [f64],
+    pub(super) hs: usize,
 }
 impl WithSimd for ColourProducts<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
-        let w = self.l.len();
-        let mut it = self.p.chunks_exact_mut(w);
+        let (w, hs) = (self.l.len(), self.hs);
+        let mut it = self.p.chunks_exact_mut(w + 2 * hs).map(|r| {
+            r[..hs].fill(0.0);
+            r[hs + w..].fill(0.0);
+            &mut r[hs..hs + w]
+        });
         let mut nx = || it.next().expect("9 rows");
         let (p0, p1, p2, p3, p4, p5, p6, p7, p8) =
             (nx(), nx(), nx(), nx(), nx(), nx(), nx(), nx(), nx());

@@ -2,8 +2,8 @@
 
 use super::buffers::grow;
 use super::plan::LevelPlan;
-use super::rows::{xrow, xrows, yrow, yrow2};
-use super::stream::{Rings, bands, ring_cap, ring_taps, ring_taps2, y_hi};
+use super::rows::{xrow, xrow_zp, xrows, yrow, yrow2, yrow4};
+use super::stream::{Rings, bands, ring_cap_rows, ring_taps, ring_taps2, ring_taps4, y_hi};
 use crate::op;
 use pulp::{Arch, Simd, WithSimd};
 
@@ -21,6 +21,9 @@ pub(super) fn orient_level(
     let (w, h) = (lp.w, lp.h);
     let ne = lp.n_even;
     let n_ori = lp.ori_x.len();
+    // Opponent rows carry the covariance x-pass's zero padding (no copy into a padded row).
+    let hs = lp.ocov_x.kernel.len() / 2;
+    let pw = w + 2 * hs;
     bands(par, out, w, h, rings, |o0, rows, rg| {
         let Rings {
             o1,
@@ -29,27 +32,46 @@ pub(super) fn orient_level(
             scratch: s,
             ..
         } = rg;
-        o3.reset(ring_cap(&lp.ocov_y), 5 * w, op::y_taps(&lp.ocov_y, o0).0);
+        o3.reset(
+            ring_cap_rows(&lp.ocov_y, 4),
+            5 * w,
+            op::y_taps(&lp.ocov_y, o0).0,
+        );
         let q0 = op::y_taps(&lp.pool_y, o3.next).0;
-        o2.reset(ring_cap(&lp.pool_y), 4 * w, q0);
+        o2.reset(ring_cap_rows(&lp.pool_y, 4), 4 * w, q0);
         let p0 = (0..n_ori)
             .map(|m| op::y_taps(&lp.ori_y[m], q0).0)
             .min()
             .unwrap_or(0);
-        let cap1 = lp.ori_y.iter().map(ring_cap).max().unwrap_or(1);
+        let cap1 = lp
+            .ori_y
+            .iter()
+            .map(|op| ring_cap_rows(op, 4))
+            .max()
+            .unwrap_or(1);
         o1.reset(cap1, n_ori * w, p0);
         let n_rows = rows.len() / w;
         let mut i = 0;
         while i < n_rows {
             let o = o0 + i;
-            let two = i + 1 < n_rows;
-            while o3.next < y_hi(&lp.ocov_y, if two { o + 1 } else { o }) {
+            // Output rows per column pass: 4, 2 or 1 (same values either way).
+            let nr = if i + 4 <= n_rows {
+                4
+            } else if i + 2 <= n_rows {
+                2
+            } else {
+                1
+            };
+            let target3 = y_hi(&lp.ocov_y, o + nr - 1);
+            while o3.next < target3 {
                 let r = o3.next;
-                let target2 = y_hi(&lp.pool_y, r);
+                // Stage 2 runs ahead by up to 4 rows (the ring holds them), 4 rows per pass.
+                let target2 = y_hi(&lp.pool_y, (r + 3).min(target3 - 1));
                 while o2.next < target2 {
                     let q = o2.next;
-                    let two = q + 1 < target2;
-                    let last = if two { q + 1 } else { q };
+                    let nq = (target2 - q).min(4);
+                    let nq = if nq == 3 { 2 } else { nq };
+                    let last = q + nq - 1;
                     let need = lp.ori_y.iter().map(|op| y_hi(op, last)).max().unwrap_or(0);
                     while o1.next < need {
                         let y = o1.next;
@@ -61,46 +83,52 @@ pub(super) fn orient_level(
                         xrows(arch, &lp.ori_x, &s.a32[..w], &mut slot[..n_ori * w]);
                         o1.next += 1;
                     }
-                    // Filter responses H, V, A_even, A_odd at rows q (and q + 1), then energies.
-                    grow(&mut s.a32, 4 * w);
-                    grow(&mut s.c32, 4 * w);
-                    let (ea, eb) = (&mut s.a32[..4 * w], &mut s.c32[..4 * w]);
+                    // Filter responses H, V, A_even, A_odd at rows q .. q + nq (row k at
+                    // e[4w·k ..]), then energies.
+                    grow(&mut s.a32, 16 * w);
+                    let e = &mut s.a32[..16 * w];
                     let groups: [std::ops::Range<usize>; 4] =
                         [0..1, 1..2, 2..2 + ne, 2 + ne..n_ori];
                     for (g, range) in groups.into_iter().enumerate() {
-                        let (da, db) = (&mut ea[g * w..(g + 1) * w], &mut eb[g * w..(g + 1) * w]);
-                        if two {
-                            s.q32.clear();
-                            for m in range {
-                                ring_taps2(&mut s.q32, &lp.ori_y[m], q, o1, m, w);
+                        match nq {
+                            4 => {
+                                s.t4_32.clear();
+                                for m in range {
+                                    ring_taps4(&mut s.t4_32, &lp.ori_y[m], q, o1, m, w);
+                                }
+                                yrow4(arch, &s.t4_32, o1.data(), &mut e[g * w..], w, 4 * w);
                             }
-                            yrow2(arch, &s.q32, o1.data(), da, db);
-                        } else {
-                            s.p32.clear();
-                            for m in range {
-                                ring_taps(&mut s.p32, &lp.ori_y[m], q, o1, m, w);
+                            2 => {
+                                s.q32.clear();
+                                for m in range {
+                                    ring_taps2(&mut s.q32, &lp.ori_y[m], q, o1, m, w);
+                                }
+                                let (ka, kb) = e[g * w..].split_at_mut(4 * w);
+                                yrow2(arch, &s.q32, o1.data(), &mut ka[..w], &mut kb[..w]);
                             }
-                            yrow(arch, &s.p32, o1.data(), da);
+                            _ => {
+                                s.p32.clear();
+                                for m in range {
+                                    ring_taps(&mut s.p32, &lp.ori_y[m], q, o1, m, w);
+                                }
+                                yrow(arch, &s.p32, o1.data(), &mut e[g * w..(g + 1) * w]);
+                            }
                         }
                     }
-                    for (k, e) in
-                        [&mut *ea, &mut *eb]
-                            .into_iter()
-                            .enumerate()
-                            .take(if two { 2 } else { 1 })
-                    {
-                        arch.dispatch(Energies { e: &mut *e });
+                    for k in 0..nq {
+                        let ek = &mut e[4 * w * k..4 * w * (k + 1)];
+                        arch.dispatch(Energies { e: &mut *ek });
                         let slot = o2.slot_mut(q + k);
                         for m in 0..4 {
                             xrow(
                                 arch,
                                 &lp.pool_x,
-                                &e[m * w..(m + 1) * w],
+                                &ek[m * w..(m + 1) * w],
                                 &mut slot[m * w..(m + 1) * w],
                             );
                         }
                     }
-                    o2.next += if two { 2 } else { 1 };
+                    o2.next += nq;
                 }
                 grow(&mut s.a32, 4 * w);
                 for m in 0..4 {
@@ -108,57 +136,53 @@ pub(super) fn orient_level(
                     ring_taps(&mut s.p32, &lp.pool_y, r, o2, m, w);
                     yrow(arch, &s.p32, o2.data(), &mut s.a32[m * w..(m + 1) * w]);
                 }
-                grow(&mut s.b32, 5 * w);
+                grow(&mut s.b32, 5 * pw);
                 arch.dispatch(Opponent {
                     p: &s.a32[..4 * w],
-                    q: &mut s.b32[..5 * w],
+                    q: &mut s.b32[..5 * pw],
+                    hs,
                 });
                 let slot = o3.slot_mut(r);
                 for m in 0..5 {
-                    xrow(
+                    xrow_zp(
                         arch,
                         &lp.ocov_x,
-                        &s.b32[m * w..(m + 1) * w],
+                        &s.b32[m * pw..(m + 1) * pw],
                         &mut slot[m * w..(m + 1) * w],
                     );
                 }
                 o3.next += 1;
             }
-            grow(&mut s.a32, 5 * w);
-            if two {
-                grow(&mut s.c32, 5 * w);
-                for m in 0..5 {
-                    s.q32.clear();
-                    ring_taps2(&mut s.q32, &lp.ocov_y, o, o3, m, w);
-                    let (da, db) = (
-                        &mut s.a32[m * w..(m + 1) * w],
-                        &mut s.c32[m * w..(m + 1) * w],
-                    );
-                    yrow2(arch, &s.q32, o3.data(), da, db);
+            // Column blur of the 5 maps for rows o .. o + nr (row k at a32[5w·k ..]).
+            grow(&mut s.a32, 20 * w);
+            let e = &mut s.a32[..20 * w];
+            for m in 0..5 {
+                match nr {
+                    4 => {
+                        s.t4_32.clear();
+                        ring_taps4(&mut s.t4_32, &lp.ocov_y, o, o3, m, w);
+                        yrow4(arch, &s.t4_32, o3.data(), &mut e[m * w..], w, 5 * w);
+                    }
+                    2 => {
+                        s.q32.clear();
+                        ring_taps2(&mut s.q32, &lp.ocov_y, o, o3, m, w);
+                        let (ka, kb) = e[m * w..].split_at_mut(5 * w);
+                        yrow2(arch, &s.q32, o3.data(), &mut ka[..w], &mut kb[..w]);
+                    }
+                    _ => {
+                        s.p32.clear();
+                        ring_taps(&mut s.p32, &lp.ocov_y, o, o3, m, w);
+                        yrow(arch, &s.p32, o3.data(), &mut e[m * w..(m + 1) * w]);
+                    }
                 }
-                let (ra, rb) = rows[i * w..(i + 2) * w].split_at_mut(w);
-                arch.dispatch(OrientFin {
-                    e: &s.a32[..5 * w],
-                    out: ra,
-                });
-                arch.dispatch(OrientFin {
-                    e: &s.c32[..5 * w],
-                    out: rb,
-                });
-                i += 2;
-            } else {
-                for m in 0..5 {
-                    s.p32.clear();
-                    ring_taps(&mut s.p32, &lp.ocov_y, o, o3, m, w);
-                    yrow(arch, &s.p32, o3.data(), &mut s.a32[m * w..(m + 1) * w]);
-                }
-                let row = &mut rows[i * w..(i + 1) * w];
-                arch.dispatch(OrientFin {
-                    e: &s.a32[..5 * w],
-                    out: row,
-                });
-                i += 1;
             }
+            for k in 0..nr {
+                arch.dispatch(OrientFin {
+                    e: &e[5 * w * k..5 * w * (k + 1)],
+                    out: &mut rows[(i + k) * w..(i + k + 1) * w],
+                });
+            }
+            i += nr;
         }
     });
 }
@@ -185,23 +209,28 @@ impl WithSimd for Energies<'_> {
     }
 }
 
-/// Pooled energies (H, V, L, R rows) → hv, dd, hv², hv·dd, dd² rows.
+/// Pooled energies (H, V, L, R rows) → hv, dd, hv², hv·dd, dd² rows, each stored with `hs`
+/// zeros on both sides (the layout [`xrow_zp`] reads).
 pub(super) struct Opponent<'a> {
     pub(super) p: &'a [f32],
     pub(super) q: &'a mut [f32],
+    pub(super) hs: usize,
 }
 impl WithSimd for Opponent<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
-        let w = self.p.len() / 4;
+        let (w, hs) = (self.p.len() / 4, self.hs);
         let (ph, rest) = self.p.split_at(w);
         let (pv, rest) = rest.split_at(w);
         let (pl, pr) = rest.split_at(w);
-        let (q0, rest) = self.q.split_at_mut(w);
-        let (q1, rest) = rest.split_at_mut(w);
-        let (q2, rest) = rest.split_at_mut(w);
-        let (q3, q4) = rest.split_at_mut(w);
+        let mut it = self.q.chunks_exact_mut(w + 2 * hs).map(|r| {
+            r[..hs].fill(0.0);
+            r[hs + w..].fill(0.0);
+            &mut r[hs..hs + w]
+        });
+        let mut nx = || it.next().expect("5 rows");
+        let (q0, q1, q2, q3, q4) = (nx(), nx(), nx(), nx(), nx());
         for x in 0..w {
             let tot = ph[x] + pv[x] + pl[x] + pr[x] + 1.0;
             let hv = (ph[x] - pv[x]) / tot;

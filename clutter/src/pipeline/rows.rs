@@ -49,6 +49,73 @@ impl<T: Real> WithSimd for ApplyRow<'_, T> {
     }
 }
 
+/// [`ApplyRow`] on a row stored with `kernel.len() / 2` zeros on each side (`p`), for
+/// zero-padded operators: the same blocks and sums, without copying the row.
+pub(super) struct ApplyZeroPadded<'a, T> {
+    pub(super) op: &'a Op1d<T>,
+    pub(super) p: &'a [T],
+    pub(super) dst: &'a mut [T],
+}
+impl<T: Real> WithSimd for ApplyZeroPadded<'_, T> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let fma = TypeId::of::<S>() != TypeId::of::<pulp::Scalar>();
+        let wide = std::mem::size_of::<T>() == 4;
+        let (o, p, d) = (self.op, self.p, self.dst);
+        // Same block sizes as `ApplyRow`, so the same outputs.
+        let b = {
+            #[cfg(target_arch = "x86_64")]
+            if TypeId::of::<S>() == TypeId::of::<pulp::x86::V4>() {
+                let n = d.len();
+                match (wide, n >= 128, n >= 64) {
+                    (true, true, _) => 128,
+                    (true, false, _) => 16,
+                    (false, _, true) => 64,
+                    (false, _, false) => 8,
+                }
+            } else {
+                match (wide, fma) {
+                    (true, true) => 64,
+                    (false, true) => 32,
+                    (true, false) => 32,
+                    (false, false) => 16,
+                }
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            match (wide, fma) {
+                (true, true) => 64,
+                (false, true) => 32,
+                (true, false) => 32,
+                (false, false) => 16,
+            }
+        };
+        if !op::zero_padded(o, b) {
+            let hs = o.kernel.len() / 2;
+            let n = o.n_in;
+            T::with_pad_buf(|buf| {
+                ApplyRow {
+                    op: o,
+                    src: &p[hs..hs + n],
+                    dst: d,
+                    buf,
+                }
+                .with_simd(_simd)
+            });
+            return;
+        }
+        match (b, fma) {
+            (128, _) => op::padded_core::<T, 128, true>(o, p, d),
+            (64, true) => op::padded_core::<T, 64, true>(o, p, d),
+            (32, true) => op::padded_core::<T, 32, true>(o, p, d),
+            (16, true) => op::padded_core::<T, 16, true>(o, p, d),
+            (8, true) => op::padded_core::<T, 8, true>(o, p, d),
+            (32, false) => op::padded_core::<T, 32, false>(o, p, d),
+            _ => op::padded_core::<T, 16, false>(o, p, d),
+        }
+    }
+}
+
 pub(super) struct Gather<'a, T> {
     pub(super) pairs: &'a [(T, usize)],
     pub(super) src: &'a [T],
@@ -110,6 +177,43 @@ impl<T: Real> WithSimd for Gather2<'_, T> {
             (false, true) => op::gather2::<T, 16, true>(p, s, a, b),
             (true, false) => op::gather2::<T, 16, false>(p, s, a, b),
             (false, false) => op::gather2::<T, 8, false>(p, s, a, b),
+        }
+    }
+}
+
+pub(super) struct Gather4<'a, T> {
+    pub(super) taps: &'a [([T; 4], usize)],
+    pub(super) src: &'a [T],
+    pub(super) dst: &'a mut [T],
+    pub(super) n: usize,
+    pub(super) stride: usize,
+}
+impl<T: Real> WithSimd for Gather4<'_, T> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let fma = TypeId::of::<S>() != TypeId::of::<pulp::Scalar>();
+        let wide = std::mem::size_of::<T>() == 4;
+        let (t, s, d, n, st) = (self.taps, self.src, self.dst, self.n, self.stride);
+        #[cfg(target_arch = "x86_64")]
+        if TypeId::of::<S>() == TypeId::of::<pulp::x86::V4>() {
+            // f32: 4 rows × 4 zmm, 16 accumulators.
+            match (wide, n >= 64, n >= 16) {
+                (true, true, _) => op::gather4::<T, 64, true>(t, s, d, n, st),
+                (true, false, _) => op::gather4::<T, 16, true>(t, s, d, n, st),
+                // f64: 4 rows × 2 zmm (with 4 zmm per row LLVM did not keep the block in
+                // registers).
+                (false, _, true) => op::gather4::<T, 16, true>(t, s, d, n, st),
+                (false, _, false) => op::gather4::<T, 8, true>(t, s, d, n, st),
+            }
+            return;
+        }
+        // AVX2: 4 rows × 2 ymm (8 of the 16 registers, plus the 4 broadcast weights).
+        match (wide, fma) {
+            (true, true) => op::gather4::<T, 16, true>(t, s, d, n, st),
+            (false, true) => op::gather4::<T, 8, true>(t, s, d, n, st),
+            (true, false) => op::gather4::<T, 8, false>(t, s, d, n, st),
+            (false, false) => op::gather4::<T, 4, false>(t, s, d, n, st),
         }
     }
 }
@@ -176,6 +280,32 @@ pub(super) fn yrow2<T: Real>(
     db: &mut [T],
 ) {
     arch.dispatch(Gather2 { pairs, src, da, db });
+}
+
+/// Column pass of four output rows: row `r` into `dst[r·stride ..][..n]`.
+#[inline(never)]
+pub(super) fn yrow4<T: Real>(
+    arch: Arch,
+    taps: &[([T; 4], usize)],
+    src: &[T],
+    dst: &mut [T],
+    n: usize,
+    stride: usize,
+) {
+    arch.dispatch(Gather4 {
+        taps,
+        src,
+        dst,
+        n,
+        stride,
+    });
+}
+
+/// `dst = op(row)` for a zero-padded (overlap-normalised) operator, the row stored in `p`
+/// with `op.kernel.len() / 2` zeros on each side.
+#[inline(never)]
+pub(super) fn xrow_zp<T: Real>(arch: Arch, op: &Op1d<T>, p: &[T], dst: &mut [T]) {
+    arch.dispatch(ApplyZeroPadded { op, p, dst });
 }
 
 #[inline(never)]

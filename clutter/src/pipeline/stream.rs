@@ -90,6 +90,39 @@ pub(super) fn ring_taps<T: Real>(
     }
 }
 
+/// Taps of column operator `op` for the four output rows `o .. o + 4` together.
+#[inline]
+pub(super) fn ring_taps4<T: Real>(
+    taps: &mut Vec<([T; 4], usize)>,
+    op: &Op1d<T>,
+    o: usize,
+    ring: &Ring<T>,
+    m: usize,
+    w: usize,
+) {
+    let spans: [(usize, &[T]); 4] = std::array::from_fn(|r| op::y_taps(op, o + r));
+    let lo = spans.iter().map(|s| s.0).min().unwrap_or(0);
+    let hi = spans.iter().map(|s| s.0 + s.1.len()).max().unwrap_or(0);
+    for row in lo..hi {
+        let ws: [T; 4] = std::array::from_fn(|r| {
+            let (s, ws) = spans[r];
+            if row >= s && row < s + ws.len() {
+                ws[row - s]
+            } else {
+                T::ZERO
+            }
+        });
+        if ws.iter().any(|&v| v != T::ZERO) {
+            taps.push((ws, (row % ring.cap) * ring.row + m * w));
+        }
+    }
+}
+
+/// Slots a column pass of `op` needs to produce `rows` consecutive output rows at once.
+pub(super) fn ring_cap_rows<T: Real>(op: &Op1d<T>, rows: usize) -> usize {
+    (op.width + rows - 1).min(op.n_in)
+}
+
 /// Taps of column operator `op` for the two output rows `o` and `o + 1` together.
 #[inline]
 pub(super) fn ring_taps2<T: Real>(
