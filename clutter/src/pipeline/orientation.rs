@@ -130,28 +130,50 @@ pub(super) fn orient_level(
                     }
                     o2.next += nq;
                 }
-                grow(&mut s.a32, 4 * w);
+                // Pooled energies of rows r .. r + n3 (row k at a32[4w·k ..]), 4 rows per pass
+                // when stage 2 is that far ahead.
+                let n3 = if r + 4 <= target3 && y_hi(&lp.pool_y, r + 3) <= o2.next {
+                    4
+                } else {
+                    1
+                };
+                grow(&mut s.a32, 16 * w);
                 for m in 0..4 {
-                    s.p32.clear();
-                    ring_taps(&mut s.p32, &lp.pool_y, r, o2, m, w);
-                    yrow(arch, &s.p32, o2.data(), &mut s.a32[m * w..(m + 1) * w]);
+                    if n3 == 4 {
+                        s.t4_32.clear();
+                        ring_taps4(&mut s.t4_32, &lp.pool_y, r, o2, m, w);
+                        yrow4(
+                            arch,
+                            &s.t4_32,
+                            o2.data(),
+                            &mut s.a32[m * w..16 * w],
+                            w,
+                            4 * w,
+                        );
+                    } else {
+                        s.p32.clear();
+                        ring_taps(&mut s.p32, &lp.pool_y, r, o2, m, w);
+                        yrow(arch, &s.p32, o2.data(), &mut s.a32[m * w..(m + 1) * w]);
+                    }
                 }
-                grow(&mut s.b32, 5 * pw);
-                arch.dispatch(Opponent {
-                    p: &s.a32[..4 * w],
-                    q: &mut s.b32[..5 * pw],
-                    hs,
-                });
-                let slot = o3.slot_mut(r);
-                for m in 0..5 {
-                    xrow_zp(
-                        arch,
-                        &lp.ocov_x,
-                        &s.b32[m * pw..(m + 1) * pw],
-                        &mut slot[m * w..(m + 1) * w],
-                    );
+                for k in 0..n3 {
+                    grow(&mut s.b32, 5 * pw);
+                    arch.dispatch(Opponent {
+                        p: &s.a32[4 * w * k..4 * w * (k + 1)],
+                        q: &mut s.b32[..5 * pw],
+                        hs,
+                    });
+                    let slot = o3.slot_mut(r + k);
+                    for m in 0..5 {
+                        xrow_zp(
+                            arch,
+                            &lp.ocov_x,
+                            &s.b32[m * pw..(m + 1) * pw],
+                            &mut slot[m * w..(m + 1) * w],
+                        );
+                    }
                 }
-                o3.next += 1;
+                o3.next += n3;
             }
             // Column blur of the 5 maps for rows o .. o + nr (row k at a32[5w·k ..]).
             grow(&mut s.a32, 20 * w);
