@@ -2,8 +2,8 @@
 
 use super::buffers::grow;
 use super::plan::LevelPlan;
-use super::rows::{xrow, xrows, yrow};
-use super::stream::{Rings, bands, ring_cap, ring_taps, y_hi};
+use super::rows::{xrow_zp, xrows, yrow, yrow4};
+use super::stream::{Rings, bands, ring_cap, ring_cap_rows, ring_taps, ring_taps4, y_hi};
 use crate::op;
 use pulp::Arch;
 
@@ -17,6 +17,9 @@ pub(super) fn contrast_level(
     out: &mut [f32],
 ) {
     let (w, h) = (lp.w, lp.h);
+    // |DoG| rows carry the pooling x-pass's zero padding (no copy into a padded row).
+    let hs = lp.con_x.kernel.len() / 2;
+    let pw = w + 2 * hs;
     bands(par, out, w, h, rings, |o0, rows, rg| {
         // Stage 1 (ring a): DoG x-passes of L.  Stage 2 (ring b): |DoG|, its square, x-pooled.
         let Rings {
@@ -25,14 +28,22 @@ pub(super) fn contrast_level(
             ..
         } = rg;
         let ra = &mut s.ring64;
-        rb.reset(ring_cap(&lp.con_y), 2 * w, op::y_taps(&lp.con_y, o0).0);
+        rb.reset(
+            ring_cap_rows(&lp.con_y, 4),
+            2 * w,
+            op::y_taps(&lp.con_y, o0).0,
+        );
         let first = op::y_taps(&lp.dogi_y, rb.next)
             .0
             .min(op::y_taps(&lp.dogo_y, rb.next).0);
         ra.reset(ring_cap(&lp.dogi_y).max(ring_cap(&lp.dogo_y)), 2 * w, first);
-        for (i, row) in rows.chunks_mut(w).enumerate() {
+        let n_rows = rows.len() / w;
+        let mut i = 0;
+        while i < n_rows {
             let o = o0 + i;
-            while rb.next < y_hi(&lp.con_y, o) {
+            // Output rows per column pass: 4 or 1 (same values either way).
+            let nr = if i + 4 <= n_rows { 4 } else { 1 };
+            while rb.next < y_hi(&lp.con_y, o + nr - 1) {
                 let q = rb.next;
                 let need = y_hi(&lp.dogi_y, q).max(y_hi(&lp.dogo_y, q));
                 while ra.next < need {
@@ -49,29 +60,51 @@ pub(super) fn contrast_level(
                 s.p64.clear();
                 ring_taps(&mut s.p64, &lp.dogo_y, q, ra, 1, w);
                 yrow(arch, &s.p64, ra.data(), outer);
-                grow(&mut s.b64, 2 * w);
-                let (c1, c2) = s.b64[..2 * w].split_at_mut(w);
+                // |DoG| and its square, stored with the pooling x-pass's zero padding.
+                grow(&mut s.b64, 2 * pw);
+                let (c1, c2) = s.b64[..2 * pw].split_at_mut(pw);
+                for c in [&mut *c1, &mut *c2] {
+                    c[..hs].fill(0.0);
+                    c[hs + w..].fill(0.0);
+                }
                 for x in 0..w {
                     let c = (inner[x] - outer[x]).abs();
-                    c1[x] = c;
-                    c2[x] = c * c;
+                    c1[hs + x] = c;
+                    c2[hs + x] = c * c;
                 }
                 let slot = rb.slot_mut(q);
                 let (r0, r1) = slot.split_at_mut(w);
-                xrow(arch, &lp.con_x, c1, r0);
-                xrow(arch, &lp.con_x, c2, r1);
+                xrow_zp(arch, &lp.con_x, c1, r0);
+                xrow_zp(arch, &lp.con_x, c2, r1);
                 rb.next += 1;
             }
-            grow(&mut s.a64, 2 * w);
+            grow(&mut s.a64, 8 * w);
             for m in 0..2 {
-                s.p64.clear();
-                ring_taps(&mut s.p64, &lp.con_y, o, rb, m, w);
-                yrow(arch, &s.p64, rb.data(), &mut s.a64[m * w..(m + 1) * w]);
+                if nr == 4 {
+                    s.t4_64.clear();
+                    ring_taps4(&mut s.t4_64, &lp.con_y, o, rb, m, w);
+                    yrow4(
+                        arch,
+                        &s.t4_64,
+                        rb.data(),
+                        &mut s.a64[m * w..8 * w],
+                        w,
+                        2 * w,
+                    );
+                } else {
+                    s.p64.clear();
+                    ring_taps(&mut s.p64, &lp.con_y, o, rb, m, w);
+                    yrow(arch, &s.p64, rb.data(), &mut s.a64[m * w..(m + 1) * w]);
+                }
             }
-            let (m1, m2) = s.a64[..2 * w].split_at(w);
-            for x in 0..w {
-                row[x] = (m2[x] - m1[x] * m1[x]).abs().sqrt() as f32;
+            for k in 0..nr {
+                let (m1, m2) = s.a64[2 * w * k..2 * w * (k + 1)].split_at(w);
+                let row = &mut rows[(i + k) * w..(i + k + 1) * w];
+                for x in 0..w {
+                    row[x] = (m2[x] - m1[x] * m1[x]).abs().sqrt() as f32;
+                }
             }
+            i += nr;
         }
     });
 }
