@@ -31,6 +31,12 @@
 //! reference's own greyscale path is broken (spec §10 item 8), so this is the only meaningful
 //! reading.
 //!
+//! ## Features
+//!
+//! * `parallel` (off by default): rows and bands of rows run on the [rayon](https://docs.rs/rayon)
+//!   pool. The output is bit-identical to the single-threaded build (each row is computed the
+//!   same way); [`FeatureCongestion::with_parallel`] switches it off at run time.
+//!
 //! Not for: the Subband Entropy clutter measure of the same package, displaying maps (the
 //! `fcm` example writes a heat-map PNG), or the MATLAB original's variant (spec §10).
 
@@ -88,7 +94,7 @@ impl std::fmt::Debug for FeatureCongestion {
 }
 
 /// Reusable buffers and per-size operators of [`FeatureCongestion`]: after the first frame of a
-/// given size, [`FeatureCongestion::compute`] allocates nothing (with the `rayon` feature the
+/// given size, [`FeatureCongestion::compute`] allocates nothing (with the `parallel` feature the
 /// worker threads keep small per-task row buffers).
 #[derive(Default)]
 pub struct FcWorkspace {
@@ -152,12 +158,12 @@ impl FeatureCongestion {
         Ok(FeatureCongestion {
             params,
             arch: pulp::Arch::new(),
-            parallel: cfg!(feature = "rayon"),
+            parallel: cfg!(feature = "parallel"),
             cache: std::sync::Mutex::new(FcWorkspace::new()),
         })
     }
 
-    /// With the `rayon` feature, whether rows run on the rayon pool (default `true`); the output
+    /// With the `parallel` feature, whether rows run on the rayon pool (default `true`); the output
     /// is identical either way.  Without the feature this has no effect.
     pub fn with_parallel(mut self, parallel: bool) -> Self {
         self.parallel = parallel;
@@ -324,13 +330,15 @@ mod tests {
                 }
             }
         }
+        use kernels::derived;
+        let (kr, kl, kh, kv) = (derived::r(), derived::l(), derived::h(), derived::v());
         for y in 0..n {
             for x in 0..n {
-                assert!((r[y][x] - kernels::ORIENT_R[y][x]).abs() < 1e-15);
-                assert!((l[y][x] - kernels::ORIENT_L[y][x]).abs() < 1e-15);
+                assert!((r[y][x] - kr[y][x]).abs() < 1e-15);
+                assert!((l[y][x] - kl[y][x]).abs() < 1e-15);
                 let hv = kernels::H_Y[y] * kernels::H_X[x];
-                assert!((hv - kernels::ORIENT_H[y][x]).abs() < 1e-15);
-                assert_eq!(kernels::ORIENT_V[y][x], kernels::ORIENT_H[x][y]);
+                assert!((hv - kh[y][x]).abs() < 1e-15);
+                assert_eq!(kv[y][x], kh[x][y]);
             }
         }
     }
