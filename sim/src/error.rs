@@ -65,9 +65,10 @@ pub enum SimError {
     /// An error of dispick-core (frame construction).
     #[error(transparent)]
     Core(#[from] dispick_core::Error),
-    /// An error of the robot time model.
+    /// An error of the robot time model (dispick-robot's kinematics or motion model: an
+    /// unreachable pose, a singularity, a non-finite input, ...).
     #[error("robot time model: {0}")]
-    Robot(String),
+    Robot(#[from] dispick_robot::RobotError),
 }
 
 /// Result alias of dispick-sim.

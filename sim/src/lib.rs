@@ -49,9 +49,7 @@ pub use gripper::{
 pub use object_set::{ObjFileParams, ObjectSet, ObjectSetOptions};
 pub use objects::{ObjectSpec, Part, PartShape, ycb_library};
 pub use pile::{PileParams, PileReport, generate_pile, heap_seed, pile_kinds, place_on_table};
-pub use robot_time::{
-    CartesianTimeModel, MotionSegment, RobotTimeModel, SegmentKind, UrTimeModel, trapezoid_time,
-};
+pub use robot_time::{RobotTimeModel, UrTimeModel};
 pub use scene::{
     BinParams, DEFAULT_ROLLING_RESISTANCE_M, FALLEN_BELOW_M, OBSERVE_REST_ANG_RAD_S,
     OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S, ObjectId, PhysicsParams, Scene, SceneObject,
