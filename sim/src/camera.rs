@@ -10,7 +10,7 @@
 
 use crate::error::{Result, SimError, check_non_negative, check_positive};
 use crate::objects::PartShape;
-use crate::render::{
+use crate::raycast::{
     HullPlanes, LocalHit, ray_ball, ray_capsule, ray_cuboid, ray_cylinder, ray_hull,
 };
 use crate::scene::{ObjectId, Scene};

@@ -28,19 +28,25 @@
 
 mod camera;
 mod convert;
-mod env;
 mod error;
 mod gripper;
 mod object_set;
 mod objects;
 mod pile;
-pub mod render;
+pub mod raycast;
 mod robot_time;
 mod scene;
+mod simulation;
 mod texture;
 
+/// The old name of [`raycast`] (exact ray–primitive intersections, not a renderer: the renderer
+/// is [`Renderer`]), kept so that code using `dispick_sim::render::...` still builds.
+#[deprecated(since = "0.1.0", note = "renamed to `dispick_sim::raycast`")]
+pub mod render {
+    pub use crate::raycast::*;
+}
+
 pub use camera::{Camera, NO_OBJECT, NoiseParams, RenderOutput, Renderer};
-pub use env::{SimConfig, Simulation};
 pub use error::{Result, SimError};
 pub use gripper::{
     EMPTY_CLOSE_OPENING_M, GraspCause, GraspCommand, GraspOutcome, Gripper, GripperParams,
@@ -55,4 +61,5 @@ pub use scene::{
     OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S, ObjectId, PhysicsParams, Scene, SceneObject,
     SceneParams, StaticBox, StaticKind,
 };
+pub use simulation::{SimConfig, Simulation};
 pub use texture::Texture;

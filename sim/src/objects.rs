@@ -60,7 +60,7 @@ impl PartShape {
                 radius,
                 half_height,
             } => PI * radius * radius * 2.0 * half_height + 4.0 / 3.0 * PI * radius.powi(3),
-            PartShape::ConvexHull { points } => crate::render::hull_volume(points).unwrap_or(0.0),
+            PartShape::ConvexHull { points } => crate::raycast::hull_volume(points).unwrap_or(0.0),
         }
     }
 
@@ -96,7 +96,7 @@ impl PartShape {
                 if points.iter().flatten().any(|v| !v.is_finite()) {
                     return Err("hull points must be finite".into());
                 }
-                match crate::render::hull_volume(points) {
+                match crate::raycast::hull_volume(points) {
                     Some(v) if v > 1e-12 => Ok(()),
                     _ => Err("convex hull is degenerate (needs >= 4 non-coplanar points)".into()),
                 }

@@ -252,7 +252,7 @@ pub struct SceneObject {
     pub spec: Arc<ObjectSpec>,
     pub(crate) body: RigidBodyHandle,
     pub(crate) colliders: Vec<ColliderHandle>,
-    pub(crate) hulls: Vec<Option<Arc<crate::render::HullPlanes>>>,
+    pub(crate) hulls: Vec<Option<Arc<crate::raycast::HullPlanes>>>,
 }
 
 /// An object whose centre is this far below the table top has fallen off the table (m).
@@ -538,7 +538,7 @@ impl Scene {
             .iter()
             .map(|p| match &p.shape {
                 PartShape::ConvexHull { points } => {
-                    crate::render::hull_planes(points).map(|(h, _)| Arc::new(h))
+                    crate::raycast::hull_planes(points).map(|(h, _)| Arc::new(h))
                 }
                 _ => None,
             })

@@ -1,7 +1,7 @@
 //! The camera against independent ground truth: ray marching with inside tests.
 
 use dispick_core::CameraIntrinsics;
-use dispick_sim::render::hull_planes;
+use dispick_sim::raycast::hull_planes;
 use dispick_sim::{
     Camera, NoiseParams, ObjectSpec, Part, PartShape, Renderer, Scene, SceneParams, Texture,
 };
@@ -17,7 +17,7 @@ fn small_camera() -> Camera {
 
 fn inside(
     shape: &PartShape,
-    planes: Option<&dispick_sim::render::HullPlanes>,
+    planes: Option<&dispick_sim::raycast::HullPlanes>,
     p: &Point3<f64>,
 ) -> bool {
     match shape {
@@ -40,7 +40,7 @@ fn inside(
     }
 }
 
-fn planes_of(shape: &PartShape) -> Option<dispick_sim::render::HullPlanes> {
+fn planes_of(shape: &PartShape) -> Option<dispick_sim::raycast::HullPlanes> {
     match shape {
         PartShape::ConvexHull { points } => hull_planes(points).map(|(h, _)| h),
         _ => None,
