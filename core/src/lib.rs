@@ -68,4 +68,6 @@ pub use topdown::{TopDownGrasp, TopDownInfo, TopDownParams, TopDownView, plane_t
 pub use traits::{
     ClutterModel, DEFAULT_OBJECT_HEIGHT_M, GraspPlanner, ObjectCountEstimator, Policy, PushPlanner,
 };
-pub use types::{Decision, GraspCandidate, Outcome, PlanContext, PushPlan, SceneObservation};
+pub use types::{
+    Decision, DistanceMap, GraspCandidate, Outcome, PlanContext, PushPlan, SceneObservation,
+};

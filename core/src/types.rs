@@ -1,5 +1,6 @@
 //! Result types shared by the components: grasp candidates, push plans, decisions, outcomes.
 
+use crate::error::{Error, Result};
 use crate::geometry::Pixel;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -86,9 +87,82 @@ pub struct PushPlan {
     pub safe: bool,
     /// Distance of the freest point to the nearest obstacle, pixels.
     pub freest_clearance_px: f64,
-    /// Row-major distance map (pixels to the nearest obstacle), for pictures.
+    /// The distance map the freest point was taken from (pixels to the nearest obstacle, with
+    /// its width and height), for pictures; `None` when the planner was asked not to keep it.
     #[serde(skip)]
-    pub distance_map: Option<Arc<Vec<f32>>>,
+    pub distance_map: Option<Arc<DistanceMap>>,
+}
+
+/// Distance of each pixel of a frame to the nearest obstacle or workspace boundary, pixels
+/// (0 on obstacles and outside the workspace), row-major, with the frame's width and height.
+///
+/// ```
+/// use dispick_core::DistanceMap;
+///
+/// let map = DistanceMap::new(3, 2, vec![0.0, 1.0, 2.0, 0.0, 1.0, 1.5])?;
+/// assert_eq!((map.width(), map.height(), map.len()), (3, 2, 6));
+/// assert_eq!(map.get(2, 1), Some(1.5)); // column u = 2 of row v = 1
+/// assert_eq!(map.get(3, 0), None);
+/// # Ok::<(), dispick_core::Error>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct DistanceMap {
+    width: u32,
+    height: u32,
+    data: Vec<f32>,
+}
+
+impl DistanceMap {
+    /// A map from row-major values; `data` must hold `width * height` values.
+    pub fn new(width: u32, height: u32, data: Vec<f32>) -> Result<Self> {
+        if data.len() != width as usize * height as usize {
+            return Err(Error::SizeMismatch(format!(
+                "distance map has {} values for {width}x{height}",
+                data.len()
+            )));
+        }
+        Ok(DistanceMap {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Number of pixels (`width * height`).
+    pub fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    /// True for a map without pixels.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// The distance at column `u`, row `v`; `None` outside the map.
+    pub fn get(&self, u: u32, v: u32) -> Option<f32> {
+        (u < self.width && v < self.height)
+            .then(|| self.data[v as usize * self.width as usize + u as usize])
+    }
+
+    /// The values, row-major.
+    pub fn as_slice(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// The values, row-major, without copying.
+    pub fn into_vec(self) -> Vec<f32> {
+        self.data
+    }
 }
 
 /// What the robot should do next.

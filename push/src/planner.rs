@@ -1,6 +1,6 @@
 //! Free space, distance transform, freest point and the push itself.
 
-use dispick_core::{Error, Pixel, PixelRect, PushPlan, PushPlanner, RgbdFrame};
+use dispick_core::{DistanceMap, Error, Pixel, PixelRect, PushPlan, PushPlanner, RgbdFrame};
 use image::GrayImage;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -403,7 +403,11 @@ impl PushPlanner for FreestPointPush {
             length_m: (end_camera_m - start_camera_m).norm(),
             safe,
             freest_clearance_px: fs.clearance_px,
-            distance_map: p.keep_distance_map.then(|| Arc::new(fs.distance)),
+            distance_map: p
+                .keep_distance_map
+                .then(|| DistanceMap::new(frame.width(), frame.height(), fs.distance))
+                .transpose()?
+                .map(Arc::new),
         })
     }
 }

@@ -3,7 +3,7 @@
 //! centimetres into that corridor — not across the workspace.
 
 use crate::planner::{PushError, fingers_clear, free_space_with};
-use dispick_core::{Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
+use dispick_core::{DistanceMap, Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -318,7 +318,11 @@ impl PushPlanner for SingulatingPush {
             length_m: (end_camera_m - start_camera_m).norm(),
             safe,
             freest_clearance_px: fs.clearance_px,
-            distance_map: p.keep_distance_map.then(|| Arc::new(fs.distance)),
+            distance_map: p
+                .keep_distance_map
+                .then(|| DistanceMap::new(frame.width(), frame.height(), fs.distance))
+                .transpose()?
+                .map(Arc::new),
         })
     }
 }
