@@ -50,7 +50,7 @@ pub struct PlanArgs {
     /// Policy variant.
     #[arg(long, default_value = "disperse-grasp", value_parser = parse_variant)]
     pub variant: Variant,
-    /// TOML file with optional [gdi], [policy] and [push] tables overriding the variant's
+    /// TOML file with optional `[gdi]`, `[policy]` and `[push]` tables overriding the variant's
     /// parameters.
     #[arg(long, value_name = "params.toml")]
     pub config: Option<PathBuf>,
