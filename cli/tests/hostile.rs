@@ -1,7 +1,8 @@
 //! Regression tests of the `dispick` binary against a careless or hostile user: outputs that are
 //! links, devices, inputs or named twice; merges of mismatched, repeated or corrupted shards;
-//! sizes that would allocate gigabytes; option values out of range (issue "Hostile input and
-//! output", items 1, 2, 3, 6 and 7).
+//! sizes that would allocate gigabytes; option values out of range. Bad input must end in a
+//! one-line error and exit code 2, never in a replaced input, link or device, or in an allocation
+//! the caps should have refused (docs/RELIABILITY.md, "Findings and their fixes").
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

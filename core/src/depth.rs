@@ -134,7 +134,8 @@ impl DepthImage {
 
     /// A copy filtered with the median of the valid values in each `(2r+1) x (2r+1)` window
     /// (missing pixels with a valid neighbour are filled). Use it once on an empty-workspace
-    /// capture before handing it to [`crate::Background::Image`] (the spec suggests r = 3, 7x7).
+    /// capture before handing it to [`crate::Background::Image`] (r = 3, a 7x7 window, is a
+    /// typical choice).
     pub fn median_filtered(&self, r: u32) -> DepthImage {
         let mut out = Vec::with_capacity(self.data.len());
         for v in 0..self.height {

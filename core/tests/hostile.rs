@@ -1,5 +1,7 @@
 //! Regression tests of hostile inputs to the loaders: forged sizes, misleading npy files, and the
-//! one depth-scale rule (issue "Hostile input and output", items 3, 4 and 6).
+//! one depth-scale rule. A forged size must fail before anything is allocated, and every depth
+//! file goes through the one rule (stored value x scale = metres): a missing, invalid or
+//! contradictory scale is an error, not a guess (docs/RELIABILITY.md).
 
 use dispick_core::{DepthImage, DepthUnits, Error, RgbImage, RgbdFrame};
 use std::path::{Path, PathBuf};
