@@ -29,6 +29,10 @@
 //! # Ok::<(), dispick_kestimate::KEstimateError>(())
 //! ```
 //!
+//! A runnable version on a dozen made-up scenes — fit, estimate a new scene through
+//! [`KEstimator`], save and load the model as JSON — is `examples/fit_k.rs`:
+//! `cargo run -p dispick-kestimate --example fit_k`.
+//!
 //! Not for: counting objects precisely (it is a rough prior for k-means), or computing `A` and
 //! `Gcs` themselves (`dispick-grasp` and `dispick-clutter` do).
 
