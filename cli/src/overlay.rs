@@ -367,20 +367,17 @@ mod tests {
 
     #[test]
     fn corners_span_opening_and_width() {
-        let c = GraspCandidate {
-            center: Pixel::new(50.0, 40.0),
-            angle_rad: std::f64::consts::FRAC_PI_2,
-            opening_px: 30.0,
-            opening_m: 0.05,
-            width_px: 10.0,
-            depth_m: 0.5,
-            gdi: 100.0,
-            gdi_plus: 100.0,
-            score: 200.0,
-            point_camera_m: dispick::core::Point3::new(0.0, 0.0, 0.5),
-            cluster: 0,
-            grasp_depth_m: None,
-        };
+        let k = dispick::core::CameraIntrinsics::new(300.0, 300.0, 50.0, 40.0, 100, 80).unwrap();
+        let mut c = GraspCandidate::new(
+            &k,
+            Pixel::new(50.0, 40.0),
+            std::f64::consts::FRAC_PI_2,
+            0.05,
+            0.02,
+            0.5,
+        )
+        .unwrap();
+        (c.opening_px, c.width_px) = (30.0, 10.0);
         let k = rect_corners(&c);
         let d = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
         assert!((d(k[0], k[3]) - 30.0).abs() < 1e-9 && (d(k[0], k[1]) - 10.0).abs() < 1e-9);

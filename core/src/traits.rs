@@ -42,22 +42,9 @@ pub trait ClutterModel: Send + Sync {
 ///         let Some((u, v, z)) = best else {
 ///             return Err(Error::MissingDepth("no valid depth".into()));
 ///         };
-///         let k = frame.intrinsics();
-///         let point = k.deproject(u as f64, v as f64, z as f64)?;
-///         Ok(vec![GraspCandidate {
-///             center: Pixel::new(u as f64, v as f64),
-///             angle_rad: 0.0,
-///             opening_px: k.metres_to_pixels(0.1, z as f64),
-///             opening_m: 0.1,
-///             width_px: k.metres_to_pixels(0.02, z as f64),
-///             depth_m: z as f64,
-///             gdi: 100.0,
-///             gdi_plus: 100.0,
-///             score: 200.0,
-///             point_camera_m: point,
-///             cluster: 0,
-///             grasp_depth_m: None,
-///         }])
+///         let centre = Pixel::new(u as f64, v as f64);
+///         let grasp = GraspCandidate::new(frame.intrinsics(), centre, 0.0, 0.1, 0.02, z as f64)?;
+///         Ok(vec![grasp.with_score(-(z as f64))])
 ///     }
 /// }
 ///

@@ -7,7 +7,24 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// A top-down parallel-jaw grasp proposed in the image.
+///
+/// Build one with [`GraspCandidate::new`] (the pixel sizes and the camera-frame point follow
+/// from the intrinsics) and set what your planner scores with the `with_*` methods; the
+/// fields stay public for reading and adjusting. The struct is `#[non_exhaustive]`: fields may
+/// be added without breaking planners that use the constructor.
+///
+/// ```
+/// use dispick_core::{CameraIntrinsics, GraspCandidate, Pixel};
+/// let k = CameraIntrinsics::new(600.0, 600.0, 320.0, 240.0, 640, 480).unwrap();
+/// let g = GraspCandidate::new(&k, Pixel::new(320.0, 240.0), 0.0, 0.08, 0.02, 0.55)
+///     .unwrap()
+///     .with_score(1.0);
+/// assert!((g.opening_px - 0.08 * 600.0 / 0.55).abs() < 1e-9);
+/// assert_eq!(g.point_camera_m.z, 0.55);
+/// assert_eq!(g.gdi, 0.0); // GDI fields are the GDI planner's; 0 for others
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct GraspCandidate {
     /// Rectangle centre, sub-pixels.
     pub center: Pixel,
@@ -36,6 +53,68 @@ pub struct GraspCandidate {
     /// default grasp depth.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp_depth_m: Option<f64>,
+}
+
+impl GraspCandidate {
+    /// A grasp centred on image point `center`, closing along `angle_rad` (from +u toward +v),
+    /// opened `opening_m` wide with plates `finger_width_m` wide, on the surface at camera-z
+    /// `depth_m`: the rectangle's pixel sizes are those lengths at `depth_m`, and the grasp
+    /// point is `center` back-projected there. GDI, GDI+, score and cluster are 0 (set them
+    /// with [`GraspCandidate::with_score`] and the fields); the grasp depth is the executor's
+    /// default.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a non-finite angle, or an opening or plate width
+    /// that is negative or not finite; [`Error::InvalidDepth`] for a depth that is not finite
+    /// and positive (from the back-projection, as for a non-finite centre).
+    pub fn new(
+        intrinsics: &crate::CameraIntrinsics,
+        center: Pixel,
+        angle_rad: f64,
+        opening_m: f64,
+        finger_width_m: f64,
+        depth_m: f64,
+    ) -> Result<Self> {
+        if !angle_rad.is_finite() {
+            return Err(Error::InvalidParameter(format!(
+                "grasp angle {angle_rad} must be finite"
+            )));
+        }
+        for (name, v) in [("opening", opening_m), ("finger width", finger_width_m)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter(format!(
+                    "grasp {name} {v} m must be finite and non-negative"
+                )));
+            }
+        }
+        let point_camera_m = intrinsics.deproject(center.u, center.v, depth_m)?;
+        Ok(GraspCandidate {
+            center,
+            angle_rad,
+            opening_px: intrinsics.metres_to_pixels(opening_m, depth_m),
+            opening_m,
+            width_px: intrinsics.metres_to_pixels(finger_width_m, depth_m),
+            depth_m,
+            gdi: 0.0,
+            gdi_plus: 0.0,
+            score: 0.0,
+            point_camera_m,
+            cluster: 0,
+            grasp_depth_m: None,
+        })
+    }
+
+    /// The same grasp with ranking score `score` (larger is better).
+    pub fn with_score(mut self, score: f64) -> Self {
+        self.score = score;
+        self
+    }
+
+    /// The same grasp with the fingertips closing `depth_m` below the surface (instead of the
+    /// executor's default).
+    pub fn with_grasp_depth(mut self, depth_m: f64) -> Self {
+        self.grasp_depth_m = Some(depth_m);
+        self
+    }
 }
 
 /// Inputs to a grasp planner beyond the frame.

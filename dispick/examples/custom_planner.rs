@@ -31,21 +31,16 @@ impl GraspPlanner for HighestPoint {
         let Some((u, v, z)) = best else {
             return Ok(Vec::new());
         };
-        let k = frame.intrinsics();
-        Ok(vec![GraspCandidate {
-            center: Pixel::new(u as f64, v as f64),
-            angle_rad: 0.0,
-            opening_px: k.metres_to_pixels(self.opening_m, z as f64),
-            opening_m: self.opening_m,
-            width_px: k.metres_to_pixels(0.02, z as f64),
-            depth_m: z as f64,
-            gdi: f64::NAN,
-            gdi_plus: f64::NAN,
-            score: -(z as f64),
-            point_camera_m: k.deproject(u as f64, v as f64, z as f64)?,
-            cluster: 0,
-            grasp_depth_m: None,
-        }])
+        let centre = Pixel::new(u as f64, v as f64);
+        let grasp = GraspCandidate::new(
+            frame.intrinsics(),
+            centre,
+            0.0,
+            self.opening_m,
+            0.02,
+            z as f64,
+        )?;
+        Ok(vec![grasp.with_score(-(z as f64))])
     }
 }
 

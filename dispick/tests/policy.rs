@@ -36,19 +36,13 @@ impl GraspPlanner for Fixed {
             .0
             .iter()
             .enumerate()
-            .map(|(i, &c)| GraspCandidate {
-                center: c,
-                angle_rad: 0.0,
-                opening_px: 10.0,
-                opening_m: 0.05,
-                width_px: 4.0,
-                depth_m: 0.55,
-                gdi: 90.0,
-                gdi_plus: 80.0,
-                score: 170.0 - i as f64,
-                point_camera_m: frame.intrinsics().deproject(c.u, c.v, 0.55).unwrap(),
-                cluster: i,
-                grasp_depth_m: None,
+            .map(|(i, &c)| {
+                let mut g = GraspCandidate::new(frame.intrinsics(), c, 0.0, 0.05, 0.02, 0.55)
+                    .unwrap()
+                    .with_score(170.0 - i as f64);
+                (g.opening_px, g.width_px) = (10.0, 4.0);
+                (g.gdi, g.gdi_plus, g.cluster) = (90.0, 80.0, i);
+                g
             })
             .collect())
     }

@@ -22,21 +22,9 @@ impl Policy for HighestPoint {
         let Some((u, v, z)) = best else {
             return Ok(Decision::Done);
         };
-        let (k, z) = (frame.intrinsics(), z as f64);
-        Ok(Decision::Grasp(GraspCandidate {
-            center: Pixel::new(u as f64, v as f64),
-            angle_rad: 0.0,
-            opening_px: k.metres_to_pixels(0.08, z),
-            opening_m: 0.08,
-            width_px: k.metres_to_pixels(0.02, z),
-            depth_m: z,
-            gdi: 0.0,
-            gdi_plus: 0.0,
-            score: -z,
-            point_camera_m: k.deproject(u as f64, v as f64, z)?,
-            cluster: 0,
-            grasp_depth_m: None,
-        }))
+        let (centre, z) = (Pixel::new(u as f64, v as f64), z as f64);
+        let grasp = GraspCandidate::new(frame.intrinsics(), centre, 0.0, 0.08, 0.02, z)?;
+        Ok(Decision::Grasp(grasp.with_score(-z)))
     }
 
     fn report(&mut self, _outcome: &Outcome) {}

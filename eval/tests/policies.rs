@@ -18,20 +18,9 @@ impl Policy for Centre {
         let k = frame.intrinsics();
         let (u, v) = (frame.width() as f64 / 2.0, frame.height() as f64 / 2.0);
         let z = 0.9;
-        Ok(Decision::Grasp(GraspCandidate {
-            center: Pixel::new(u, v),
-            angle_rad: 0.0,
-            opening_px: k.metres_to_pixels(0.08, z),
-            opening_m: 0.08,
-            width_px: k.metres_to_pixels(0.02, z),
-            depth_m: z,
-            gdi: 50.0,
-            gdi_plus: 50.0,
-            score: 1.0,
-            point_camera_m: k.deproject(u, v, z)?,
-            cluster: 0,
-            grasp_depth_m: None,
-        }))
+        let mut g = GraspCandidate::new(k, Pixel::new(u, v), 0.0, 0.08, 0.02, z)?.with_score(1.0);
+        (g.gdi, g.gdi_plus) = (50.0, 50.0);
+        Ok(Decision::Grasp(g))
     }
 
     fn report(&mut self, outcome: &Outcome) {

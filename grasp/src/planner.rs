@@ -644,26 +644,27 @@ impl GdiPlanner {
                             continue;
                         }
                         let depth_m = z_c as f64;
-                        let Ok(point) = kin.deproject(center.u, center.v, depth_m) else {
+                        let scale = g.opening_px / p.gripper.max_opening_m;
+                        let opening_m = r.opening_m.unwrap_or(r.opening_px / scale);
+                        let Ok(mut cand) = GraspCandidate::new(
+                            kin,
+                            center,
+                            angle,
+                            opening_m,
+                            p.gripper.finger_width_m,
+                            depth_m,
+                        ) else {
                             rejected += 1;
                             continue;
                         };
-                        let scale = g.opening_px / p.gripper.max_opening_m;
+                        // The rectangle as screened: its pixel sizes are the screen's (at the
+                        // support depth for the paper's screen), not the centre depth's.
+                        (cand.opening_px, cand.width_px) = (r.opening_px, g.width_px);
+                        (cand.gdi, cand.gdi_plus, cand.score) =
+                            (r.gdi, r.gdi_plus, r.gdi + r.gdi_plus);
+                        (cand.cluster, cand.grasp_depth_m) = (c, deeper);
                         s.ranked.push((
-                            GraspCandidate {
-                                center,
-                                angle_rad: angle,
-                                opening_px: r.opening_px,
-                                opening_m: r.opening_m.unwrap_or(r.opening_px / scale),
-                                width_px: g.width_px,
-                                depth_m,
-                                gdi: r.gdi,
-                                gdi_plus: r.gdi_plus,
-                                score: r.gdi + r.gdi_plus,
-                                point_camera_m: point,
-                                cluster: c,
-                                grasp_depth_m: deeper,
-                            },
+                            cand,
                             if pass == 0 {
                                 c * angles.len() + ai
                             } else {

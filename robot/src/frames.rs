@@ -300,20 +300,14 @@ mod tests {
     use dispick_core::Pixel;
 
     fn candidate(u: f64, v: f64, angle: f64, depth: f64) -> GraspCandidate {
-        GraspCandidate {
-            center: Pixel::new(u, v),
-            angle_rad: angle,
-            opening_px: 80.0,
-            opening_m: 0.08,
-            width_px: 20.0,
-            depth_m: depth,
-            gdi: 50.0,
-            gdi_plus: 50.0,
-            score: 100.0,
-            point_camera_m: Point3::new(0.0, 0.0, depth),
-            cluster: 0,
-            grasp_depth_m: None,
-        }
+        let k = dispick_core::CameraIntrinsics::new(600.0, 600.0, 320.0, 240.0, 640, 480).unwrap();
+        let mut c = GraspCandidate::new(&k, Pixel::new(u, v), angle, 0.08, 0.02, depth)
+            .unwrap()
+            .with_score(100.0);
+        (c.opening_px, c.width_px) = (80.0, 20.0);
+        (c.gdi, c.gdi_plus) = (50.0, 50.0);
+        c.point_camera_m = Point3::new(0.0, 0.0, depth);
+        c
     }
 
     /// A camera 0.6 m above the base origin looking straight down, image +u along base +x and
@@ -367,9 +361,12 @@ mod tests {
     fn bad_grasp_inputs_are_errors() {
         let k = CameraIntrinsics::realsense_d435_640x480();
         let params = GraspPoseParams::default();
-        let c = candidate(320.0, 240.0, f64::NAN, 0.55);
+        // Candidates the constructor would refuse, as a deserialised one could be.
+        let mut c = candidate(320.0, 240.0, 0.0, 0.55);
+        c.angle_rad = f64::NAN;
         assert!(grasp_pose(&c, &k, &camera_down(), &params).is_err());
-        let c = candidate(320.0, 240.0, 0.0, -1.0);
+        let mut c = candidate(320.0, 240.0, 0.0, 0.55);
+        c.depth_m = -1.0;
         assert!(grasp_pose(&c, &k, &camera_down(), &params).is_err());
         // A camera looking horizontally along base x with its x axis vertical.
         let side = Isometry3::from_parts(

@@ -4,20 +4,14 @@ use dispick_core::{CameraIntrinsics, GraspCandidate, Pixel, Point3, PushPlan};
 use dispick_robot::{GraspPoseParams, RobotError, StepKind, UrMotionModel, grasp_pose};
 
 fn candidate(u: f64, v: f64, angle: f64, depth: f64) -> GraspCandidate {
-    GraspCandidate {
-        center: Pixel::new(u, v),
-        angle_rad: angle,
-        opening_px: 80.0,
-        opening_m: 0.08,
-        width_px: 20.0,
-        depth_m: depth,
-        gdi: 60.0,
-        gdi_plus: 40.0,
-        score: 100.0,
-        point_camera_m: Point3::new(0.0, 0.0, depth),
-        cluster: 0,
-        grasp_depth_m: None,
-    }
+    let k = dispick_core::CameraIntrinsics::new(600.0, 600.0, 320.0, 240.0, 640, 480).unwrap();
+    let mut c = GraspCandidate::new(&k, Pixel::new(u, v), angle, 0.08, 0.02, depth)
+        .unwrap()
+        .with_score(100.0);
+    (c.opening_px, c.width_px) = (80.0, 20.0);
+    (c.gdi, c.gdi_plus) = (60.0, 40.0);
+    c.point_camera_m = Point3::new(0.0, 0.0, depth);
+    c
 }
 
 #[test]
@@ -44,7 +38,8 @@ fn centre_candidate_is_picked_at_the_workspace_centre() {
         .unwrap();
     assert!(far.seconds_of(StepKind::ToAbove) > cycle.seconds_of(StepKind::ToAbove));
     // Missing depth is a typed error, convertible into the core error.
-    let bad = candidate(k.cx, k.cy, 0.0, f64::NAN);
+    let mut bad = candidate(k.cx, k.cy, 0.0, 0.55);
+    bad.depth_m = f64::NAN;
     let e = robot
         .pick_cycle_for_candidate(&bad, &k, &params)
         .unwrap_err();
