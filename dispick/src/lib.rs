@@ -36,6 +36,9 @@
 //! override a variant, and [`document`] is the JSON decision document of `dispick plan --json`
 //! (shared by the CLI and the Python package).
 //!
+//! Feature `parallel` (off by default): the clutter map's rows run on rayon's thread pool
+//! (`dispick-clutter/parallel`), with identical output.
+//!
 //! Not for: driving a robot or a camera (the [`robot`] module computes poses, joints and times;
 //! talking to the controller is the user's), or learned grasping.
 
