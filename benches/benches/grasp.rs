@@ -5,7 +5,6 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use dispick_core::PlanContext;
 use dispick_grasp::kmeans::{KMeansOptions, kmeans};
 use dispick_grasp::{GdiParams, GdiPlanner, KMeansBackend, PlanScratch};
-use dispick_kestimate::{KModel, Sample};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -67,21 +66,6 @@ fn bench(c: &mut Criterion) {
             });
         }
     }
-    // The k estimator's fit on 2000 scenes.
-    let samples: Vec<Sample> = (0..2000)
-        .map(|i| {
-            let a = (i % 97) as f64 / 160.0;
-            let g = 0.5 + (i % 31) as f64 / 10.0;
-            Sample {
-                area_fraction: a,
-                global_clutter: g,
-                count: 1.0 + 30.0 * a + 1.5 * g + ((i * 7919) % 11) as f64 / 10.0 - 0.5,
-            }
-        })
-        .collect();
-    c.bench_function("kestimate/fit_2000", |b| {
-        b.iter(|| KModel::fit(black_box(&samples), 30).unwrap())
-    });
 }
 
 criterion_group! {

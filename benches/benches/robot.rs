@@ -1,55 +1,10 @@
-//! UR10 kinematics and motion time (dispick-robot): FK, analytic IK (all solutions), pick and
-//! push cycles.
+//! UR10 motion time (dispick-robot): pick and push cycles. The kinematics benches (FK, IK) are
+//! the crate's own: `cargo bench -p dispick-robot`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dispick_core::Point3;
-use dispick_robot::{Joints, TopDownPose, UrKinematics, UrModel, UrMotionModel};
+use dispick_robot::{TopDownPose, UrMotionModel};
 use std::hint::black_box;
-
-fn configurations() -> Vec<Joints> {
-    // A spread of regular configurations (deterministic, no RNG needed).
-    (0..64)
-        .map(|i| {
-            let t = i as f64;
-            [
-                (0.37 * t).sin() * 3.0,
-                -1.5 + (0.23 * t).cos() * 1.2,
-                (0.41 * t).sin() * 2.5 + 0.3,
-                (0.17 * t).cos() * 2.8,
-                -1.57 + (0.29 * t).sin() * 1.2,
-                (0.53 * t).cos() * 3.0,
-            ]
-        })
-        .collect()
-}
-
-fn kinematics(c: &mut Criterion) {
-    let kin = UrKinematics::new(UrModel::ur10()).unwrap();
-    let qs = configurations();
-    let poses: Vec<_> = qs.iter().map(|q| kin.fk_flange(q).unwrap()).collect();
-    let mut i = 0usize;
-    c.bench_function("robot/fk_ur10", |b| {
-        b.iter(|| {
-            i = (i + 1) % qs.len();
-            black_box(kin.fk_flange(black_box(&qs[i])).unwrap())
-        })
-    });
-    let mut i = 0usize;
-    c.bench_function("robot/ik_all_solutions_ur10", |b| {
-        b.iter(|| {
-            i = (i + 1) % poses.len();
-            black_box(kin.ik_flange(black_box(&poses[i])).unwrap())
-        })
-    });
-    let mut i = 0usize;
-    c.bench_function("robot/ik_closest_ur10", |b| {
-        b.iter(|| {
-            i = (i + 1) % poses.len();
-            let sols = kin.ik_flange(black_box(&poses[i])).unwrap();
-            black_box(sols.closest_to(&qs[i]).unwrap())
-        })
-    });
-}
 
 fn cycles(c: &mut Criterion) {
     let cell = UrMotionModel::ur10_tabletop().unwrap();
@@ -78,5 +33,5 @@ fn cycles(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics, cycles);
+criterion_group!(benches, cycles);
 criterion_main!(benches);
