@@ -599,33 +599,24 @@ impl Picker {
             }
             Choice::Push(from) => {
                 let t = Instant::now();
-                let origin = match from {
-                    Some(i) => Ok(candidates[i].center),
-                    None => self.object_pixel(frame),
-                };
-                let mut plan = origin.and_then(|o| self.push.plan(frame, o));
-                let mut from = from;
-                // No room behind the chosen object for the closed fingers: push another of the
-                // top-N cluttered candidates when one has room (a push without room stops on
-                // contact and moves nothing, and the unchanged scene would plan it again).
-                if let (Ok(first), Some(i0)) = (&plan, from)
-                    && !first.safe
-                {
-                    let n = self.params.top_n.min(candidates.len());
-                    if let Some((j, alt)) = (0..n)
-                        .filter(|&j| j != i0)
-                        .filter_map(|j| {
-                            self.push
-                                .plan(frame, candidates[j].center)
-                                .ok()
-                                .map(|q| (j, q))
-                        })
-                        .find(|(_, q)| q.safe)
-                    {
-                        plan = Ok(alt);
-                        from = Some(j);
+                // Where to push from: the chosen candidate, then the other top-N ones (a push
+                // with no room behind the chosen object for the closed fingers stops on
+                // contact and moves nothing, and the unchanged scene would plan it again);
+                // with no candidate, the centre of each object region, largest first.
+                let origins: Vec<(Option<usize>, Result<Pixel>)> = match from {
+                    Some(i0) => {
+                        let n = self.params.top_n.min(candidates.len());
+                        std::iter::once(i0)
+                            .chain((0..n).filter(|&j| j != i0))
+                            .map(|j| (Some(j), Ok(candidates[j].center)))
+                            .collect()
                     }
-                }
+                    None => match object_origins(frame, MAX_OBJECT_ORIGINS) {
+                        Ok(o) => o.into_iter().map(|p| (None, Ok(p))).collect(),
+                        Err(e) => vec![(None, Err(e))],
+                    },
+                };
+                let (from, plan) = first_safe_push(self.push.as_ref(), frame, origins);
                 timing.push_ms = ms(t);
                 match plan {
                     Ok(plan) => (Decision::Push(plan), from),
@@ -637,7 +628,15 @@ impl Picker {
                         self.pending_grasp = Some(candidates[0].clone());
                         (Decision::Grasp(candidates[0].clone()), Some(0))
                     }
+                    // Nothing to grasp and the push planner refuses every origin (no room
+                    // behind an object cut by the image edge, no free space): stop.
                     Err(Error::EmptyScene(_)) => {
+                        reason = Reason::PushUnplannable;
+                        (Decision::Done, None)
+                    }
+                    Err(Error::Component(e))
+                        if e.downcast_ref::<dispick_push::PushError>().is_some() =>
+                    {
                         reason = Reason::PushUnplannable;
                         (Decision::Done, None)
                     }
@@ -708,40 +707,96 @@ impl Picker {
         };
         Ok((decision, trace))
     }
+}
 
-    /// The object pixel nearest to the centroid of the object pixels (the push origin when there
-    /// is no candidate).
-    fn object_pixel(&self, frame: &RgbdFrame) -> Result<Pixel> {
-        let mask = frame.object_mask(dispick_core::DEFAULT_OBJECT_HEIGHT_M)?;
-        let (w, h) = (mask.width(), mask.height());
-        let (mut su, mut sv, mut n) = (0.0, 0.0, 0usize);
-        for v in 0..h {
-            for u in 0..w {
-                if mask.get(u, v) {
-                    su += u as f64;
-                    sv += v as f64;
-                    n += 1;
-                }
-            }
+/// How many object regions a push with no candidate tries to start from.
+const MAX_OBJECT_ORIGINS: usize = 4;
+
+/// Plans a push from each origin in turn and keeps the first safe plan (room behind the object
+/// for the closed fingers); else the first plan at all; else the first error. Returns the
+/// origin's candidate index with the plan.
+fn first_safe_push(
+    push: &dyn PushPlanner,
+    frame: &RgbdFrame,
+    origins: Vec<(Option<usize>, Result<Pixel>)>,
+) -> (Option<usize>, Result<dispick_core::PushPlan>) {
+    let mut fallback: Option<(Option<usize>, Result<dispick_core::PushPlan>)> = None;
+    for (i, origin) in origins {
+        let plan = origin.and_then(|o| push.plan(frame, o));
+        if plan.as_ref().is_ok_and(|p| p.safe) {
+            return (i, plan);
         }
-        if n == 0 {
-            return Err(Error::EmptyScene("no object pixel to push from".into()));
+        let replace = match &fallback {
+            None => true,
+            Some((_, f)) => f.is_err() && plan.is_ok(),
+        };
+        if replace {
+            fallback = Some((i, plan));
         }
-        let c = Pixel::new(su / n as f64, sv / n as f64);
-        let mut best = (f64::INFINITY, c);
-        for v in 0..h {
-            for u in 0..w {
-                if mask.get(u, v) {
-                    let p = Pixel::new(u as f64, v as f64);
-                    let d = p.distance(&c);
-                    if d < best.0 {
-                        best = (d, p);
-                    }
-                }
-            }
-        }
-        Ok(best.1)
     }
+    fallback.unwrap_or_else(|| {
+        (
+            None,
+            Err(Error::EmptyScene("no object pixel to push from".into())),
+        )
+    })
+}
+
+/// Push origins when there is no candidate: for each connected region of object pixels (8-
+/// connected), largest first, its pixel nearest to the region's centroid; at most `max`.
+fn object_origins(frame: &RgbdFrame, max: usize) -> Result<Vec<Pixel>> {
+    use imageproc::region_labelling::{Connectivity, connected_components};
+    let mask = frame.object_mask(dispick_core::DEFAULT_OBJECT_HEIGHT_M)?;
+    let (w, h) = (mask.width(), mask.height());
+    let img = image::GrayImage::from_fn(w, h, |u, v| image::Luma([255 * mask.get(u, v) as u8]));
+    let labels = connected_components(&img, Connectivity::Eight, image::Luma([0u8]));
+    // Per label: pixel count and coordinate sums (label 0 is the background).
+    let mut stats: Vec<(usize, f64, f64)> = Vec::new();
+    for (u, v, l) in labels.enumerate_pixels() {
+        let l = l.0[0] as usize;
+        if l == 0 {
+            continue;
+        }
+        if stats.len() < l {
+            stats.resize(l, (0, 0.0, 0.0));
+        }
+        let s = &mut stats[l - 1];
+        s.0 += 1;
+        s.1 += u as f64;
+        s.2 += v as f64;
+    }
+    if stats.is_empty() {
+        return Err(Error::EmptyScene("no object pixel to push from".into()));
+    }
+    let mut order: Vec<usize> = (0..stats.len()).collect();
+    // Largest first; equal sizes keep the label order (row-major first pixel).
+    order.sort_by_key(|&i| std::cmp::Reverse(stats[i].0));
+    order.truncate(max);
+    let centroids: Vec<Pixel> = order
+        .iter()
+        .map(|&i| {
+            Pixel::new(
+                stats[i].1 / stats[i].0 as f64,
+                stats[i].2 / stats[i].0 as f64,
+            )
+        })
+        .collect();
+    let mut best = vec![(f64::INFINITY, Pixel::new(0.0, 0.0)); order.len()];
+    for (u, v, l) in labels.enumerate_pixels() {
+        let l = l.0[0] as usize;
+        let Some(k) = (l > 0)
+            .then(|| order.iter().position(|&i| i == l - 1))
+            .flatten()
+        else {
+            continue;
+        };
+        let p = Pixel::new(u as f64, v as f64);
+        let d = p.distance(&centroids[k]);
+        if d < best[k].0 {
+            best[k] = (d, p);
+        }
+    }
+    Ok(best.into_iter().map(|(_, p)| p).collect())
 }
 
 /// The top-down view of `frame` when its support plane is tilted more than

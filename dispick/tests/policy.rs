@@ -330,6 +330,63 @@ impl dispick::core::PushPlanner for NoPush {
     }
 }
 
+/// 120 x 90 px, 1 px = 5 mm: boxes 5 cm high at the given pixel rectangles.
+fn boxes(rects: &[(u32, u32, u32, u32)]) -> RgbdFrame {
+    let (w, h) = (120u32, 90u32);
+    let k = CameraIntrinsics::new(120.0, 120.0, 59.5, 44.5, w, h).unwrap();
+    let mut z = vec![0.6f32; (w * h) as usize];
+    for &(u0, v0, u1, v1) in rects {
+        for v in v0..v1 {
+            for u in u0..u1 {
+                z[(v * w + u) as usize] = 0.55;
+            }
+        }
+    }
+    RgbdFrame::new(
+        RgbImage::new(w, h),
+        DepthImage::from_metres(w, h, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(0.6))
+    .unwrap()
+}
+
+#[test]
+fn no_candidate_pushes_an_object_with_room_behind_it_or_stops() {
+    let no_candidates = || {
+        picker(
+            ConstClutter {
+                base: 1.0,
+                hot: None,
+            },
+            vec![],
+            PolicyParams::default(),
+        )
+    };
+    // The larger object leaves the image through its left edge: no room behind it for the
+    // closed fingers. The push starts from the smaller one, which has room.
+    let (d, t) = no_candidates()
+        .decide_traced(&boxes(&[(0, 25, 20, 70), (60, 40, 70, 50)]))
+        .unwrap();
+    assert_eq!(t.reason, Reason::NoCandidate);
+    match d {
+        Decision::Push(plan) => {
+            assert!(plan.safe);
+            let (u, v) = plan.from.to_index(120, 90).unwrap();
+            assert!((60..70).contains(&u) && (40..50).contains(&v), "{:?}", plan.from);
+        }
+        other => panic!("{other:?}"),
+    }
+    // Only the object cut by the edge: nothing to grasp and no push that could move it, so
+    // stop rather than push from on top of it again and again.
+    let (d, t) = no_candidates()
+        .decide_traced(&boxes(&[(0, 25, 20, 70)]))
+        .unwrap();
+    assert_eq!(t.reason, Reason::PushUnplannable);
+    assert!(matches!(d, Decision::Done), "{d:?}");
+}
+
 #[test]
 fn a_push_that_cannot_be_planned_grasps_instead() {
     let p = PolicyParams {

@@ -127,11 +127,12 @@ fn pushing_picker() -> Picker {
 
 #[test]
 fn pushes_in_a_bin_never_end_in_a_wall() {
-    // A heap in one corner of the bin, next to the wall.
+    // A heap in one corner of the bin, 7 cm from the walls (room behind it for the closed
+    // fingers: a heap against the wall cannot be pushed from behind and is grasped instead).
     let boxes = [
-        (30, 30, 60, 55, 0.05),
-        (55, 35, 80, 60, 0.04),
-        (30, 55, 55, 75, 0.06),
+        (45, 45, 75, 70, 0.05),
+        (70, 50, 95, 75, 0.04),
+        (45, 70, 70, 90, 0.06),
     ];
     let f = bin_frame(0.62, &boxes, &[]);
     let mut picker = pushing_picker();
@@ -152,7 +153,7 @@ fn pushes_in_a_bin_never_end_in_a_wall() {
 fn depth_holes_are_never_free_space_for_a_push() {
     // A large hole in the free part of the bin: without it the freest point would lie there.
     let hole = (110, 70, 170, 130);
-    let f = bin_frame(0.62, &[(30, 30, 60, 60, 0.05)], &[hole]);
+    let f = bin_frame(0.62, &[(45, 45, 75, 75, 0.05)], &[hole]);
     let mut picker = pushing_picker();
     let (decision, trace) = picker.decide_traced(&f).unwrap();
     let Decision::Push(p) = decision else {

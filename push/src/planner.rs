@@ -23,6 +23,15 @@ pub enum PushError {
         /// Row.
         v: f64,
     },
+    /// Nowhere behind the point, inside the workspace, can the closed fingers come down to
+    /// push height: a push from there would stop on the object and move nothing.
+    #[error("no room behind ({u}, {v}) inside the workspace for the closed fingers")]
+    NoRoomBehind {
+        /// Column.
+        u: f64,
+        /// Row.
+        v: f64,
+    },
     /// The support depth is unknown where the push needs it.
     #[error("support depth unknown at pixel ({0}, {1})")]
     UnknownSupport(u32, u32),
@@ -299,6 +308,8 @@ impl PushPlanner for FreestPointPush {
         let mut run_start: Option<usize> = None;
         let mut run_len = 0usize;
         let mut found: Option<(usize, usize)> = None;
+        // The lowest surface behind the point where the closed fingers can come down (with
+        // `finger_half_m > 0`; any surface with the spec's line test): the unsafe fallback.
         let (mut deepest_t, mut deepest_z) = (0usize, f64::NEG_INFINITY);
         let mut last_inside = 0usize;
         // The closed fingers' square around (u, v), across and along the push line: every
@@ -318,11 +329,12 @@ impl PushPlanner for FreestPointPush {
             }
             last_inside = t;
             let d = depth.at(iu, iv) as f64;
-            if d.is_finite() && d > deepest_z {
+            let fit = d.is_finite() && fingers_fit(u, v);
+            if fit && d > deepest_z {
                 deepest_z = d;
                 deepest_t = t;
             }
-            if d.is_finite() && d >= z_s + p.gap_depth_m && fingers_fit(u, v) {
+            if fit && d >= z_s + p.gap_depth_m {
                 let s = *run_start.get_or_insert(t);
                 run_len = t - s + 1;
                 if run_len >= 2 * min_run {
@@ -343,8 +355,19 @@ impl PushPlanner for FreestPointPush {
         }
         let (start_t, safe) = match found {
             Some((s, len)) => (s as f64 + p.gap_fraction * (len as f64 - 1.0), true),
-            // Fallback: the lowest surface seen behind the point, else the point itself.
+            // Fallback: the lowest surface seen behind the point where the fingers fit.
             None if deepest_t > 0 => (deepest_t as f64, false),
+            // Nowhere behind the point inside the workspace (an object cut by the image edge,
+            // a wall of objects up to the boundary) can the closed fingers come down: the
+            // guarded descent would stop on the object and the push move nothing, every time
+            // the unchanged scene is planned again. Refuse instead.
+            None if half > 0 => {
+                return Err(PushError::NoRoomBehind {
+                    u: from.u,
+                    v: from.v,
+                }
+                .into());
+            }
             None => (last_inside.min(1) as f64, false),
         };
         let start = Pixel::new(from.u + dir.0 * start_t, from.v + dir.1 * start_t);

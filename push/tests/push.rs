@@ -70,26 +70,27 @@ fn freest_point_is_far_from_a_corner_object() {
     // Camera-frame points at push height above the table.
     assert!((plan.start_camera_m.z - (TABLE as f64 - 0.02)).abs() < 1e-6);
     // 5 px (15 mm) to the image's edges: the fingers do not fit behind it inside the image,
-    // the depth beyond is unknown, so the push is unsafe.
+    // the depth beyond is unknown, so there is no push from there.
     let f = frame_with(&[(5, 5, 45, 40, 0.05)]);
-    let plan = FreestPointPush::default()
-        .plan(&f, Pixel::new(25.0, 22.0))
-        .unwrap();
-    assert!(!plan.safe, "{:?}", plan.start);
+    assert!(
+        FreestPointPush::default()
+            .plan(&f, Pixel::new(25.0, 22.0))
+            .is_err()
+    );
 }
 
 #[test]
 fn dropping_the_distance_map_changes_nothing_else() {
-    let f = frame_with(&[(5, 5, 45, 40, 0.05), (120, 90, 150, 120, 0.08)]);
+    let f = frame_with(&[(20, 20, 60, 55, 0.05), (120, 90, 150, 120, 0.08)]);
     let full = FreestPointPush::default()
-        .plan(&f, Pixel::new(25.0, 22.0))
+        .plan(&f, Pixel::new(40.0, 37.0))
         .unwrap();
     let lean = FreestPointPush::new(PushParams {
         keep_distance_map: false,
         ..Default::default()
     })
     .unwrap()
-    .plan(&f, Pixel::new(25.0, 22.0))
+    .plan(&f, Pixel::new(40.0, 37.0))
     .unwrap();
     assert!(
         full.distance_map
@@ -144,14 +145,49 @@ fn push_never_leaves_the_workspace() {
 }
 
 #[test]
-fn walled_in_object_is_unsafe() {
+fn walled_in_object_is_unsafe_or_refused() {
     // A low object surrounded by a tall ring: nothing behind it is deeper than the object by 2 cm
-    // within the search distance.
+    // within the search distance. The spec's line test plans an unsafe push; with the closed
+    // fingers' square there is nowhere to put them down, and the push is refused.
     let f = frame_with(&[(40, 30, 160, 120, 0.08), (90, 65, 110, 85, 0.07)]);
+    let line_only = FreestPointPush::new(PushParams {
+        finger_half_m: 0.0,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(!line_only.plan(&f, Pixel::new(100.0, 75.0)).unwrap().safe);
+    assert!(
+        FreestPointPush::default()
+            .plan(&f, Pixel::new(100.0, 75.0))
+            .is_err()
+    );
+}
+
+#[test]
+fn an_object_cut_by_the_image_edge_has_no_room_behind() {
+    // A box leaving the image through its left edge, the freest point to its right: the line
+    // behind it runs out of the image on the box, so the closed fingers have nowhere to come
+    // down and the push is refused (it would stop on the box and move nothing).
+    let f = frame_with(&[(0, 60, 12, 90, 0.05)]);
+    let err = FreestPointPush::default()
+        .plan(&f, Pixel::new(6.0, 75.0))
+        .unwrap_err();
+    assert!(err.to_string().contains("no room behind"), "{err}");
+    // The spec's 1-pixel line test alone plans it, unsafe.
+    let line_only = FreestPointPush::new(PushParams {
+        finger_half_m: 0.0,
+        ..Default::default()
+    })
+    .unwrap()
+    .plan(&f, Pixel::new(6.0, 75.0))
+    .unwrap();
+    assert!(!line_only.safe);
+    // The same box 10 cm inside the image has room behind it.
+    let inside = frame_with(&[(40, 60, 52, 90, 0.05)]);
     let plan = FreestPointPush::default()
-        .plan(&f, Pixel::new(100.0, 75.0))
+        .plan(&inside, Pixel::new(46.0, 75.0))
         .unwrap();
-    assert!(!plan.safe);
+    assert!(plan.safe && plan.start.u < 40.0, "{:?}", plan.start);
 }
 
 /// On a tilted view the 3-D push length still respects the metric cap.
