@@ -248,31 +248,40 @@ impl PickerConfig {
 }
 
 /// Overlays `user` onto `base` (both TOML values of the same parameter struct). Tables are merged
-/// key by key; a key the defaults do not have is an error, except for an enum written as a
-/// one-key table (`lct = { pixels = 18 }`), which replaces the default wholesale.
-fn merge(base: &mut toml::Value, user: &toml::Value, at: &str) -> Result<(), String> {
+/// key by key; an enum written as a one-key table (`lct = { pixels = 18 }`) replaces the default
+/// wholesale. A key the defaults do not have is inserted and its path (without the table
+/// name) pushed on `added`: it is either an optional field that is `None` by default (absent
+/// from the serialised defaults) or unknown, which [`override_params`] tells apart afterwards.
+fn merge(base: &mut toml::Value, user: &toml::Value, at: &[String], added: &mut Vec<Vec<String>>) {
     match (base, user) {
         (toml::Value::Table(b), toml::Value::Table(u)) => {
             let all_known = u.keys().all(|k| b.contains_key(k));
             if !all_known && b.len() == 1 && u.len() == 1 {
                 b.clear();
                 b.extend(u.clone());
-                return Ok(());
+                return;
             }
             for (k, uv) in u {
-                let path = format!("{at}.{k}");
+                let mut path = at.to_vec();
+                path.push(k.clone());
                 match b.get_mut(k) {
-                    Some(bv) => merge(bv, uv, &path)?,
-                    None => return Err(format!("unknown parameter `{path}`")),
+                    Some(bv) => merge(bv, uv, &path, added),
+                    None => {
+                        b.insert(k.clone(), uv.clone());
+                        added.push(path);
+                    }
                 }
             }
-            Ok(())
         }
-        (b, u) => {
-            *b = u.clone();
-            Ok(())
-        }
+        (b, u) => *b = u.clone(),
     }
+}
+
+/// Whether the TOML value `v` has the key path `path`.
+fn has_path(v: &toml::Value, path: &[String]) -> bool {
+    path.iter()
+        .try_fold(v, |v, k| v.as_table().and_then(|t| t.get(k)))
+        .is_some()
 }
 
 /// The parameters `defaults` with the table `user` (the TOML table named `table`) merged over
@@ -290,7 +299,17 @@ where
         if !u.is_table() {
             return Err(format!("`{table}` must be a table"));
         }
-        merge(&mut base, u, table)?;
+        let mut added = Vec::new();
+        merge(&mut base, u, &[], &mut added);
+        let t: T = base
+            .try_into()
+            .map_err(|e| format!("[{table}]: {}", e.to_string().trim()))?;
+        // A key serde dropped (not a field) is missing from the result serialised again.
+        let back = toml::Value::try_from(&t).map_err(|e| format!("[{table}]: {e}"))?;
+        if let Some(path) = added.iter().find(|p| !has_path(&back, p)) {
+            return Err(format!("unknown parameter `{table}.{}`", path.join(".")));
+        }
+        return Ok(t);
     }
     base.try_into()
         .map_err(|e| format!("[{table}]: {}", e.to_string().trim()))
@@ -448,5 +467,29 @@ mod tests {
         assert!(bad.is_err());
         let extra: Result<PickerConfig, _> = toml::from_str("variant = \"baseline\"\n[gdx]\n");
         assert!(extra.is_err());
+    }
+
+    #[test]
+    fn optional_keys_that_default_to_none_can_be_set_and_unknown_ones_are_refused() {
+        let with = |text: &str| {
+            PickerConfig::with_overrides(
+                Variant::DisperseGrasp,
+                &Overrides::from_toml_str(text).unwrap(),
+            )
+            .params()
+        };
+        // `clear_gdi` is `None` in the paper's rule, so its defaults do not serialise it.
+        let p = with("[policy]\nclear_gdi = 99.0\nrepeat_angle_deg = 30.0").unwrap();
+        assert_eq!(p.policy.clear_gdi, Some(99.0));
+        assert_eq!(p.policy.repeat_angle_deg, Some(30.0));
+        let e = with("[policy]\nclear_gdy = 99.0").unwrap_err();
+        assert!(e.contains("unknown parameter `policy.clear_gdy`"), "{e}");
+        let e = with("[gdi]\nscreen = { fitted = { deepen_below_slop = 2.0 } }").unwrap_err();
+        assert!(
+            e.contains("unknown parameter `gdi.screen.fitted.deepen_below_slop`"),
+            "{e}"
+        );
+        let e = with("[policy]\nclear_gdi = \"high\"").unwrap_err();
+        assert!(e.contains("[policy]"), "{e}");
     }
 }

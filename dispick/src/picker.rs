@@ -175,6 +175,7 @@ pub struct Picker {
 #[derive(Clone, Debug)]
 struct FailedGrasp {
     center: Pixel,
+    angle_rad: f64,
     point: dispick_core::Point3<f64>,
     depth_m: f64,
     ttl: u32,
@@ -436,10 +437,18 @@ impl Picker {
             return (0, 0);
         }
         let r = self.params.repeat_radius_m;
+        let same_axis = |a: f64, b: f64| match self.params.repeat_angle_deg {
+            None => true,
+            Some(max) => {
+                // Closing axes are lines: compare angles modulo 180°.
+                let d = (a - b).rem_euclid(std::f64::consts::PI);
+                d.min(std::f64::consts::PI - d).to_degrees() <= max
+            }
+        };
         let is_repeat = |c: &GraspCandidate| {
-            self.failed
-                .iter()
-                .any(|f| (c.point_camera_m - f.point).norm() <= r)
+            self.failed.iter().any(|f| {
+                (c.point_camera_m - f.point).norm() <= r && same_axis(c.angle_rad, f.angle_rad)
+            })
         };
         let (fresh, repeats): (Vec<GraspCandidate>, Vec<GraspCandidate>) =
             candidates.drain(..).partition(|c| !is_repeat(c));
@@ -919,6 +928,7 @@ impl Policy for Picker {
                 if let Some(c) = self.pending_grasp.take() {
                     self.failed.push(FailedGrasp {
                         center: c.center,
+                        angle_rad: c.angle_rad,
                         point: c.point_camera_m,
                         depth_m: c.depth_m,
                         ttl: FAILED_TTL,

@@ -32,6 +32,11 @@ pub struct PolicyParams {
     pub avoid_repeats: bool,
     /// Radius of "the same grasp", metres (camera frame).
     pub repeat_radius_m: f64,
+    /// With `avoid_repeats`: a candidate only repeats a failed grasp when its closing axis is
+    /// also within this many degrees of the failed one's (`None`: any axis — the centre alone
+    /// decides). A grasp across the other axis of the same object is a different grasp.
+    #[serde(default)]
+    pub repeat_angle_deg: Option<f64>,
     /// After this many consecutive pushes that moved nothing, grasp the best candidate instead
     /// of pushing again (0 = no cap, the paper's rule).
     pub max_idle_pushes: usize,
@@ -60,6 +65,7 @@ impl Default for PolicyParams {
             disperse: true,
             avoid_repeats: false,
             repeat_radius_m: 0.025,
+            repeat_angle_deg: None,
             max_idle_pushes: 0,
             clear_gdi: None,
             sparse_needs_clear: false,
@@ -110,6 +116,11 @@ impl PolicyParams {
         }
         if !(self.repeat_radius_m.is_finite() && self.repeat_radius_m >= 0.0) {
             return Err("repeat_radius_m must be finite and non-negative".into());
+        }
+        if let Some(a) = self.repeat_angle_deg
+            && !(a.is_finite() && (0.0..=90.0).contains(&a))
+        {
+            return Err("repeat_angle_deg must be in [0, 90] degrees".into());
         }
         if let Some(g) = self.clear_gdi
             && !(g.is_finite() && (0.0..=100.0).contains(&g))
