@@ -78,7 +78,10 @@ impl PolicyParams {
     /// The improved rule of [`crate::Variant::DisperseGraspPlus`]: the paper's thresholds, plus
     /// a candidate whose finger footprints are free (GDI ≥ 99 with the fitted screen) counts as
     /// clear whatever its colour clutter, no repeat of a grasp that just failed on an unchanged
-    /// scene, at most two consecutive pushes that move nothing and three pushes in a row, and
+    /// scene (the same centre within 2.5 cm and the same closing axis within 30°: across the
+    /// other axis it is a different grasp — slips 32 → 25 and 37 → 30 on the same heaps at
+    /// seeds 0 and 2, docs/EXPERIMENTS.md), at most two consecutive pushes that move nothing
+    /// and three pushes in a row, and
     /// in a sparse scene a grasp only when its footprints are free (a push otherwise). Why:
     /// grasps chosen in sparse scenes with a blocked footprint succeeded 5 of 22 times under
     /// the paper's rule (docs/EXPERIMENTS.md); and over the logged
@@ -87,6 +90,7 @@ impl PolicyParams {
     pub fn improved() -> Self {
         PolicyParams {
             avoid_repeats: true,
+            repeat_angle_deg: Some(30.0),
             max_idle_pushes: 2,
             clear_gdi: Some(99.0),
             sparse_needs_clear: true,

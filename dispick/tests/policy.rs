@@ -374,7 +374,11 @@ fn no_candidate_pushes_an_object_with_room_behind_it_or_stops() {
         Decision::Push(plan) => {
             assert!(plan.safe);
             let (u, v) = plan.from.to_index(120, 90).unwrap();
-            assert!((60..70).contains(&u) && (40..50).contains(&v), "{:?}", plan.from);
+            assert!(
+                (60..70).contains(&u) && (40..50).contains(&v),
+                "{:?}",
+                plan.from
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -455,6 +459,71 @@ fn a_grasp_that_just_failed_is_not_repeated_on_the_unchanged_scene() {
     let (d, t) = paper.decide_traced(&f).unwrap();
     assert_eq!(t.repeats_demoted, 0);
     assert!(matches!(&d, Decision::Grasp(g) if g.center == Pixel::new(30.0, 30.0)));
+}
+
+/// Two grasps at one centre: across the u axis (ranked first) and across the v axis.
+struct TwoAxes;
+
+impl GraspPlanner for TwoAxes {
+    fn plan(&self, frame: &RgbdFrame, _: &PlanContext) -> Result<Vec<GraspCandidate>> {
+        [0.0, std::f64::consts::FRAC_PI_2]
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                let g = GraspCandidate::new(
+                    frame.intrinsics(),
+                    Pixel::new(40.0, 35.0),
+                    a,
+                    0.05,
+                    0.02,
+                    0.55,
+                )?;
+                Ok(g.with_score(170.0 - i as f64))
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn a_failed_grasp_across_one_axis_leaves_the_other_axis_to_try() {
+    let with = |repeat_angle_deg| {
+        Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 2.0,
+                hot: None,
+            })
+            .grasp_planner(TwoAxes)
+            .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+            .policy(PolicyParams {
+                t_global: 100.0,
+                sparse_needs_clear: false,
+                repeat_angle_deg,
+                ..PolicyParams::improved()
+            })
+            .build()
+            .unwrap()
+    };
+    let f = scene(true);
+    let mut pk = with(Some(30.0));
+    let (d, _) = pk.decide_traced(&f).unwrap();
+    assert!(
+        matches!(&d, Decision::Grasp(g) if g.angle_rad == 0.0),
+        "{d:?}"
+    );
+    pk.report(&Outcome::GraspFailed);
+    let (d, t) = pk.decide_traced(&f).unwrap();
+    assert_eq!(t.repeats_demoted, 1);
+    assert!(
+        matches!(&d, Decision::Grasp(g) if g.angle_rad == std::f64::consts::FRAC_PI_2),
+        "{d:?}"
+    );
+    // The centre alone: both are repeats, and the rule pushes instead.
+    let mut pk = with(None);
+    pk.decide_traced(&f).unwrap();
+    pk.report(&Outcome::GraspFailed);
+    let (d, t) = pk.decide_traced(&f).unwrap();
+    assert_eq!((t.repeats_demoted, t.reason), (2, Reason::RepeatsOnly));
+    assert!(matches!(d, Decision::Push(_)), "{d:?}");
 }
 
 /// The paper's push planner, with room behind the object only at one origin.
