@@ -37,6 +37,9 @@
 //!   pool. The output is bit-identical to the single-threaded build (each row is computed the
 //!   same way); [`FeatureCongestion::with_parallel`] switches it off at run time.
 //!
+//! The kernels pick the widest instruction set of the CPU at run time (AVX-512, AVX2 + FMA or
+//! scalar code); [`FeatureCongestion::with_simd`] with a [`SimdLevel`] forces a narrower one.
+//!
 //! Not for: the Subband Entropy clutter measure of the same package, displaying maps (the
 //! `fcm` example writes a heat-map PNG), or the MATLAB original's variant (spec §10).
 
@@ -49,9 +52,11 @@ mod lab;
 mod op;
 mod params;
 mod pipeline;
+mod simd;
 
 pub use error::{ClutterError, Result};
 pub use params::FcParams;
+pub use simd::SimdLevel;
 
 use dispick_core::{ClutterComponents, ClutterMap, ClutterModel, RgbImage};
 
@@ -67,6 +72,8 @@ pub const UNIFORM_FC: f64 = 1.2482831565;
 /// The Feature Congestion clutter model (see the crate documentation).
 pub struct FeatureCongestion {
     params: FcParams,
+    simd: SimdLevel,
+    /// Dispatcher of `simd` on the running CPU.
     arch: pulp::Arch,
     parallel: bool,
     /// Workspace reused by [`ClutterModel::clutter_map`] calls (skipped when busy).
@@ -77,6 +84,7 @@ impl Clone for FeatureCongestion {
     fn clone(&self) -> Self {
         FeatureCongestion {
             params: self.params,
+            simd: self.simd,
             arch: self.arch,
             parallel: self.parallel,
             cache: std::sync::Mutex::new(FcWorkspace::new()),
@@ -88,6 +96,7 @@ impl std::fmt::Debug for FeatureCongestion {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FeatureCongestion")
             .field("params", &self.params)
+            .field("simd", &self.simd)
             .field("parallel", &self.parallel)
             .finish_non_exhaustive()
     }
@@ -157,7 +166,8 @@ impl FeatureCongestion {
         params.validate()?;
         Ok(FeatureCongestion {
             params,
-            arch: pulp::Arch::new(),
+            simd: SimdLevel::Auto,
+            arch: SimdLevel::Auto.arch(),
             parallel: cfg!(feature = "parallel"),
             cache: std::sync::Mutex::new(FcWorkspace::new()),
         })
@@ -170,18 +180,19 @@ impl FeatureCongestion {
         self
     }
 
-    /// Restrict the kernels to an instruction set (`0` = portable scalar code, `1` = AVX2+FMA
-    /// when available, anything else = the best available, the default).  For testing the
-    /// fallback paths; results agree to rounding.
-    #[doc(hidden)]
-    pub fn with_simd_level(mut self, level: u8) -> Self {
-        self.arch = match level {
-            0 => pulp::Arch::Scalar,
-            #[cfg(target_arch = "x86_64")]
-            1 => pulp::x86::V3::try_new().map_or(pulp::Arch::Scalar, pulp::Arch::V3),
-            _ => pulp::Arch::new(),
-        };
+    /// Restricts the kernels to an instruction set (default [`SimdLevel::Auto`], the best the
+    /// CPU has).  For testing or timing the fallback paths; every level gives the same map up to
+    /// rounding.
+    pub fn with_simd(mut self, level: SimdLevel) -> Self {
+        self.simd = level;
+        self.arch = level.arch();
         self
+    }
+
+    /// The instruction-set level set with [`with_simd`](Self::with_simd) (what was asked for:
+    /// [`SimdLevel::Avx2Fma`] stays so on a CPU without AVX2, where it runs scalar code).
+    pub fn simd(&self) -> SimdLevel {
+        self.simd
     }
 
     /// The parameters.

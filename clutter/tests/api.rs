@@ -2,7 +2,9 @@
 
 mod common;
 
-use dispick_clutter::{ClutterError, FcParams, FcWorkspace, FeatureCongestion, UNIFORM_FC};
+use dispick_clutter::{
+    ClutterError, FcParams, FcWorkspace, FeatureCongestion, SimdLevel, UNIFORM_FC,
+};
 use dispick_core::{ClutterModel, Pixel, RgbImage};
 use proptest::prelude::*;
 
@@ -266,12 +268,12 @@ fn one_workspace_serves_models_with_different_parameters() {
 fn scalar_avx2_and_best_instruction_sets_agree() {
     for (name, img) in common::all() {
         let best = model().clutter_map(&img).unwrap();
-        for level in [0u8, 1] {
-            let other = model().with_simd_level(level).clutter_map(&img).unwrap();
+        for level in [SimdLevel::Scalar, SimdLevel::Avx2Fma] {
+            let other = model().with_simd(level).clutter_map(&img).unwrap();
             for (a, b) in best.data().iter().zip(other.data()) {
                 assert!(
                     (a - b).abs() <= 1e-5 * a.abs().max(1.0),
-                    "{name} level {level}: {a} vs {b}"
+                    "{name} level {level:?}: {a} vs {b}"
                 );
             }
         }
