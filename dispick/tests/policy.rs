@@ -374,7 +374,11 @@ fn no_candidate_pushes_an_object_with_room_behind_it_or_stops() {
         Decision::Push(plan) => {
             assert!(plan.safe);
             let (u, v) = plan.from.to_index(120, 90).unwrap();
-            assert!((60..70).contains(&u) && (40..50).contains(&v), "{:?}", plan.from);
+            assert!(
+                (60..70).contains(&u) && (40..50).contains(&v),
+                "{:?}",
+                plan.from
+            );
         }
         other => panic!("{other:?}"),
     }
