@@ -405,7 +405,8 @@ impl RgbdFrame {
     }
 
     /// Reads a frame from a folder holding `color.png` (or `color.jpg`), `depth.npy` or
-    /// `depth.png`, and `camera.json`. The depth unit follows the one rule of
+    /// `depth.png`, and `camera.json` ([`crate::FrameFiles::in_dir`], then
+    /// [`crate::FrameFiles::load`]). The depth unit follows the one rule of
     /// [`crate::DepthUnits`]: a float `.npy` is in metres unless camera.json gives `depth_scale`
     /// or `depth_units`; a 16-bit PNG (or a uint16 `.npy`) needs one of them.
     pub fn load_dir(dir: impl AsRef<Path>) -> Result<Self> {
@@ -413,34 +414,16 @@ impl RgbdFrame {
     }
 
     /// As [`RgbdFrame::load_dir`], with the depth scale (metres per stored unit) given explicitly;
-    /// it overrides camera.json's `depth_scale` / `depth_units`, for `.npy` and `.png` alike.
+    /// it overrides camera.json's `depth_scale` / `depth_units`, for `.npy` and `.png` alike (a
+    /// scale that is not finite and positive is [`Error::InvalidParameter`]).
     /// Sizes are checked before anything large is decoded: the colour image's header against
     /// camera.json, the depth header against the file length and [`crate::MAX_IMAGE_PIXELS`].
+    /// For files outside a folder layout, use [`crate::FrameFiles::new`].
     pub fn load_dir_with_depth_scale(
         dir: impl AsRef<Path>,
         depth_scale_m_per_unit: Option<f64>,
     ) -> Result<Self> {
-        let dir = dir.as_ref();
-        let cam_path = dir.join("camera.json");
-        let text = crate::io::read_text_capped(&cam_path, "camera.json")?;
-        let intrinsics = CameraIntrinsics::from_json_str_at(&text, &cam_path)?;
-        let units = crate::DepthUnits::from_json_str(&text, &cam_path)?;
-        let scale = units
-            .scale(depth_scale_m_per_unit)
-            .map_err(Error::InvalidParameter)?;
-        let color = ["color.png", "color.jpg", "color.jpeg"]
-            .iter()
-            .map(|n| dir.join(n))
-            .find(|p| p.exists())
-            .ok_or_else(|| Error::format(dir, "no color.png or color.jpg in the folder"))?;
-        let rgb = crate::io::load_rgb_sized(&color, Some((intrinsics.width, intrinsics.height)))?;
-        let depth_path = ["depth.npy", "depth.png"]
-            .iter()
-            .map(|n| dir.join(n))
-            .find(|p| p.exists())
-            .ok_or_else(|| Error::format(dir, "no depth.npy or depth.png in the folder"))?;
-        let depth = DepthImage::load(&depth_path, scale)?;
-        Self::new(rgb, depth, intrinsics).map_err(|e| Error::format(dir, e.to_string()))
+        crate::files::FrameFiles::in_dir(dir)?.load(depth_scale_m_per_unit)
     }
 }
 

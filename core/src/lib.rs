@@ -33,6 +33,7 @@ mod clutter_map;
 mod depth;
 mod detect;
 mod error;
+mod files;
 mod frame;
 mod geometry;
 mod holes;
@@ -52,6 +53,7 @@ pub use depth::{
 };
 pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect_workspace};
 pub use error::{Error, Result};
+pub use files::{CameraFile, FrameFiles};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};
 pub use holes::fill_colour_holes;
