@@ -86,8 +86,12 @@ impl CliError {
     }
 }
 
-/// A short description of an I/O error ("no such file", "permission denied", ...).
+/// A short description of an I/O error ("no such file", "permission denied", ...); an error
+/// built with its own message (such as the core's "no such folder") keeps it.
 pub fn io_message(e: &std::io::Error) -> String {
+    if e.get_ref().is_some() {
+        return e.to_string();
+    }
     match e.kind() {
         std::io::ErrorKind::NotFound => "no such file".into(),
         std::io::ErrorKind::PermissionDenied => "permission denied".into(),

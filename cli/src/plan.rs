@@ -4,7 +4,8 @@
 use crate::errors::{CliError, CliResult};
 use crate::output;
 use dispick::core::{
-    Background, CameraIntrinsics, DepthImage, DepthUnits, PixelRect, RgbImage, RgbdFrame, Workspace,
+    Background, CameraFile, CameraIntrinsics, DepthImage, FrameFiles, PixelRect, RgbdFrame,
+    Workspace,
 };
 use dispick::{Picker, Variant};
 use std::path::{Path, PathBuf};
@@ -177,57 +178,39 @@ pub struct LoadedFrame {
     pub auto_workspace: bool,
 }
 
-/// Loads a depth file (`.npy` or 16-bit `.png`) under the one depth-scale rule of
+/// Loads a depth file of `camera` (`.npy` or 16-bit `.png`) with
+/// [`dispick::core::CameraFile::load_depth`], under the one depth-scale rule of
 /// [`dispick::core::DepthUnits`]: stored value x scale = metres, the scale being `--depth-scale`,
 /// else camera.json's `depth_scale` / `depth_units`, else metres for a float `.npy` (a PNG then
-/// needs one). `units` are camera.json's fields.
+/// needs one); its size must be the camera's (`what` names it in that message).
 pub fn load_depth(
     path: &Path,
     explicit_scale: Option<f64>,
-    camera: &Path,
-    units: &DepthUnits,
+    camera: &CameraFile,
+    what: &str,
 ) -> CliResult<DepthImage> {
-    if !path.exists() {
-        return Err(CliError::file(path, "no such file"));
-    }
-    let scale = units
-        .scale(explicit_scale)
-        .map_err(|m| CliError::option("--depth-scale", m))?;
-    DepthImage::load(path, scale).map_err(|e| match e {
+    camera
+        .load_depth(path, explicit_scale, what)
+        .map_err(|e| load_error(e, path, camera))
+}
+
+/// The message of a loader error: a bad `--depth-scale` is the option's fault, a depth file
+/// without a unit says where to give one, any other error names its file (`path` when the error
+/// does not).
+fn load_error(e: dispick::core::Error, path: &Path, camera: &CameraFile) -> CliError {
+    match e {
+        dispick::core::Error::InvalidParameter(m) => CliError::option("--depth-scale", m),
         dispick::core::Error::Format { path: p, message } if message.contains("has no unit") => {
             CliError::file(
                 p,
                 format!(
                     "{message} (--depth-scale, or `depth_scale` in {})",
-                    camera.display()
+                    camera.path.display()
                 ),
             )
         }
         other => CliError::from_core(path, other),
-    })
-}
-
-fn check_size(
-    path: &Path,
-    what: &str,
-    got: (u32, u32),
-    camera: &Path,
-    k: &CameraIntrinsics,
-) -> CliResult<()> {
-    if got != (k.width, k.height) {
-        return Err(CliError::file(
-            path,
-            format!(
-                "{what} is {}x{} but {} says {}x{}",
-                got.0,
-                got.1,
-                camera.display(),
-                k.width,
-                k.height
-            ),
-        ));
     }
-    Ok(())
 }
 
 /// Parses `u0,v0,u1,v1` and checks it against a `width` x `height` frame.
@@ -256,13 +239,7 @@ pub fn parse_workspace(s: &str, width: u32, height: u32) -> CliResult<PixelRect>
     Ok(r)
 }
 
-fn parse_background(
-    s: &str,
-    k: &CameraIntrinsics,
-    scale: Option<f64>,
-    camera: &Path,
-    units: &DepthUnits,
-) -> CliResult<Background> {
+fn parse_background(s: &str, scale: Option<f64>, camera: &CameraFile) -> CliResult<Background> {
     if s == "plane" {
         return Ok(Background::default());
     }
@@ -282,73 +259,53 @@ fn parse_background(
             format!("{s:?} is neither `plane`, a distance in metres, nor an existing depth file"),
         ));
     }
-    let d = load_depth(path, scale, camera, units)?;
-    check_size(path, "background depth", (d.width(), d.height()), camera, k)?;
+    let d = load_depth(path, scale, camera, "background depth")?;
     if d.stats().is_none() {
         return Err(CliError::file(path, "background depth has no valid pixel"));
     }
     Ok(Background::Image(d))
 }
 
-/// Reads and checks the frame named by `args` (folder or explicit files).
+/// Reads and checks the frame named by `args` (folder or explicit files) with the loaders of
+/// [`dispick::core::FrameFiles`], then the background and workspace options.
 pub fn load_frame(args: &PlanArgs) -> CliResult<LoadedFrame> {
     let t0 = Instant::now();
-    let (color, depth, camera, label) = match &args.dir {
-        Some(dir) => {
-            if !dir.is_dir() {
-                return Err(CliError::file(dir, "no such folder"));
-            }
-            let color = ["color.png", "color.jpg", "color.jpeg"]
-                .iter()
-                .map(|n| dir.join(n))
-                .find(|p| p.exists())
-                .ok_or_else(|| CliError::file(dir, "no color.png or color.jpg in the folder"))?;
-            let depth = ["depth.npy", "depth.png"]
-                .iter()
-                .map(|n| dir.join(n))
-                .find(|p| p.exists())
-                .ok_or_else(|| CliError::file(dir, "no depth.npy or depth.png in the folder"))?;
-            (
-                color,
-                depth,
-                dir.join("camera.json"),
-                dir.display().to_string(),
-            )
-        }
+    let (files, label) = match &args.dir {
+        Some(dir) => (
+            FrameFiles::in_dir(dir).map_err(|e| CliError::from_core(dir, e))?,
+            dir.display().to_string(),
+        ),
         None => {
             let need = |p: &Option<PathBuf>, o: &str| {
                 p.clone()
                     .ok_or_else(|| CliError::option(o, "required without a folder argument"))
             };
             let color = need(&args.color, "--color")?;
+            let label = color.display().to_string();
             (
-                color.clone(),
-                need(&args.depth, "--depth")?,
-                need(&args.camera, "--camera")?,
-                color.display().to_string(),
+                FrameFiles::new(
+                    color,
+                    need(&args.depth, "--depth")?,
+                    need(&args.camera, "--camera")?,
+                ),
+                label,
             )
         }
     };
-    if !camera.exists() {
-        return Err(CliError::file(&camera, "no such file"));
-    }
-    let text = dispick::core::read_text_capped(&camera, "camera.json")
-        .map_err(|e| CliError::from_core(&camera, e))?;
-    let k = CameraIntrinsics::from_json_str_at(&text, &camera)
-        .map_err(|e| CliError::from_core(&camera, e))?;
-    let units =
-        DepthUnits::from_json_str(&text, &camera).map_err(|e| CliError::from_core(&camera, e))?;
+    let camera =
+        CameraFile::load(&files.camera).map_err(|e| CliError::from_core(&files.camera, e))?;
     // The colour header is checked against camera.json before the pixels are decoded.
-    let rgb: RgbImage = dispick::core::load_rgb_sized(&color, Some((k.width, k.height)))
-        .map_err(|e| CliError::from_core(&color, e))?;
-    let d = load_depth(&depth, args.depth_scale, &camera, &units)?;
-    check_size(&depth, "depth image", (d.width(), d.height()), &camera, &k)?;
-    if d.stats().is_none() {
-        return Err(CliError::file(&depth, "depth image has no valid pixel"));
+    let frame = files
+        .load_with_camera(&camera, args.depth_scale)
+        .map_err(|e| load_error(e, &files.color, &camera))?;
+    if frame.depth().stats().is_none() {
+        return Err(CliError::file(
+            &files.depth,
+            "depth image has no valid pixel",
+        ));
     }
-    let background = parse_background(&args.background, &k, args.depth_scale, &camera, &units)?;
-    let mut frame = RgbdFrame::new(rgb, d, k)
-        .map_err(|e| CliError::file(&color, e))?
+    let background = parse_background(&args.background, args.depth_scale, &camera)?;
+    let mut frame = frame
         .with_background(background)
         .map_err(|e| CliError::option("--background", e))?;
     let ws = args.workspace.trim();
@@ -406,16 +363,7 @@ pub fn check_plan_outputs(args: &PlanArgs) -> CliResult<()> {
     }
     let mut inputs: Vec<PathBuf> = Vec::new();
     if let Some(dir) = &args.dir {
-        for n in [
-            "camera.json",
-            "color.png",
-            "color.jpg",
-            "color.jpeg",
-            "depth.npy",
-            "depth.png",
-        ] {
-            inputs.push(dir.join(n));
-        }
+        inputs.extend(FrameFiles::candidates_in_dir(dir));
     }
     inputs.extend(
         [&args.color, &args.depth, &args.camera, &args.config]
@@ -439,7 +387,7 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     // The clutter map's per-size set-up (shared by every model of the process) is built on a
     // second thread while the files load.
     let camera = match &args.dir {
-        Some(d) => d.join("camera.json"),
+        Some(d) => d.join(FrameFiles::CAMERA_FILE_NAME),
         None => args.camera.clone().unwrap_or_default(),
     };
     let warm = std::thread::spawn(move || {
