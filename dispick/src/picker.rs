@@ -296,7 +296,7 @@ impl PickerBuilder {
 
     /// The picker; errors when a parameter is invalid.
     pub fn build(self) -> Result<Picker> {
-        self.params.validate().map_err(Error::InvalidParameter)?;
+        self.params.validate()?;
         if let Some(p) = &self.auto_workspace {
             p.validate()?;
         }

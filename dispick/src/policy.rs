@@ -107,29 +107,31 @@ impl PolicyParams {
         }
     }
 
-    /// Checks the fields.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the fields: `Error::InvalidParameter` naming the field, like every other
+    /// parameter struct of the workspace.
+    pub fn validate(&self) -> dispick_core::Result<()> {
+        let bad = |m: &str| Err(dispick_core::Error::InvalidParameter(m.into()));
         if !self.t_global.is_finite() || !self.t_local.is_finite() {
-            return Err("clutter thresholds must be finite".into());
+            return bad("clutter thresholds must be finite");
         }
         if self.top_n == 0 {
-            return Err("top_n must be at least 1".into());
+            return bad("top_n must be at least 1");
         }
         if self.max_consecutive_failures == 0 {
-            return Err("max_consecutive_failures must be at least 1".into());
+            return bad("max_consecutive_failures must be at least 1");
         }
         if !(self.repeat_radius_m.is_finite() && self.repeat_radius_m >= 0.0) {
-            return Err("repeat_radius_m must be finite and non-negative".into());
+            return bad("repeat_radius_m must be finite and non-negative");
         }
         if let Some(a) = self.repeat_angle_deg
             && !(a.is_finite() && (0.0..=90.0).contains(&a))
         {
-            return Err("repeat_angle_deg must be in [0, 90] degrees".into());
+            return bad("repeat_angle_deg must be in [0, 90] degrees");
         }
         if let Some(g) = self.clear_gdi
             && !(g.is_finite() && (0.0..=100.0).contains(&g))
         {
-            return Err("clear_gdi must be a percentage in [0, 100]".into());
+            return bad("clear_gdi must be a percentage in [0, 100]");
         }
         Ok(())
     }
