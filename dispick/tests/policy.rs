@@ -59,24 +59,11 @@ impl ObjectCountEstimator for CountingK {
 }
 
 fn scene(with_object: bool) -> RgbdFrame {
-    let (w, h) = (120u32, 90u32);
-    let k = CameraIntrinsics::new(120.0, 120.0, 59.5, 44.5, w, h).unwrap();
-    let mut z = vec![0.6f32; (w * h) as usize];
-    if with_object {
-        for v in 20..50 {
-            for u in 20..60 {
-                z[(v * w + u) as usize] = 0.55;
-            }
-        }
-    }
-    RgbdFrame::new(
-        RgbImage::new(w, h),
-        DepthImage::from_metres(w, h, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(0.6))
-    .unwrap()
+    boxes(if with_object {
+        &[(20, 20, 60, 50)]
+    } else {
+        &[]
+    })
 }
 
 fn picker(clutter: ConstClutter, cands: Vec<Pixel>, p: PolicyParams) -> Picker {
