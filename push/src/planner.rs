@@ -329,12 +329,14 @@ impl PushPlanner for FreestPointPush {
             }
             last_inside = t;
             let d = depth.at(iu, iv) as f64;
-            let fit = d.is_finite() && fingers_fit(u, v);
-            if fit && d > deepest_z {
+            // The fingers' square is tested only where it decides something (lazily, once).
+            let mut fit_cache = None;
+            let mut fit = || *fit_cache.get_or_insert_with(|| fingers_fit(u, v));
+            if d.is_finite() && d > deepest_z && fit() {
                 deepest_z = d;
                 deepest_t = t;
             }
-            if fit && d >= z_s + p.gap_depth_m {
+            if d.is_finite() && d >= z_s + p.gap_depth_m && fit() {
                 let s = *run_start.get_or_insert(t);
                 run_len = t - s + 1;
                 if run_len >= 2 * min_run {
