@@ -47,6 +47,10 @@ pub(crate) struct RectScore {
     /// the screen's `max_valley_m` (fitted screen; 0 otherwise): a gap or a groove between two
     /// objects that a few touching columns bridge in the highest-surface profile.
     pub split_frac: f64,
+    /// Depth (camera-z) of the highest surface beyond a step down inside the run, walking out
+    /// from the centre (fitted screen with `lower_step_m`): a lower object the plates would
+    /// close on too.
+    pub lower_m: Option<f32>,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -174,6 +178,7 @@ pub(crate) fn score_rect(
         wall_slope: f64::INFINITY,
         valley_m: 0.0,
         split_frac: 0.0,
+        lower_m: None,
     })
 }
 
@@ -293,6 +298,9 @@ pub(crate) struct FittedGeometry {
     /// A plate column whose profile across the run dips more than this splits the run (m;
     /// 0: not measured).
     pub split_valley_m: f64,
+    /// A drop of the highest-surface profile by more than this between neighbouring rows of
+    /// the run marks a lower object beyond it (m; 0: not measured).
+    pub lower_step_m: f32,
 }
 
 /// Scores a rectangle with the fitted screen. `z_tip` is the depth (camera-z) the fingertips
@@ -433,7 +441,51 @@ pub(crate) fn score_fitted(
         wall_slope,
         valley_m: valley(&s.row_top, lo, hi),
         split_frac: split_fraction(&s.cell_depth, wid, (j_lo, j_hi), (lo, hi), g.split_valley_m),
+        lower_m: lower_beyond_step(&s.row_top, ic, (lo, hi), g.lower_step_m),
     })
+}
+
+/// Walking the highest-surface profile `row_top` out from row `ic` to each end of the run
+/// `lo..=hi`: at the first drop deeper than `step` between neighbouring rows, the highest
+/// surface from there to the run's end (camera-z); the higher of the two sides. `None` when
+/// `step` is not positive or neither side steps down (a row without depth ends a walk).
+fn lower_beyond_step(
+    row_top: &[f32],
+    ic: usize,
+    (lo, hi): (usize, usize),
+    step: f32,
+) -> Option<f32> {
+    if step <= 0.0 || !(lo..=hi).contains(&ic) || !row_top[ic].is_finite() {
+        return None;
+    }
+    // The first row past a drop, walking `rows` out from the centre.
+    let first_drop = |rows: &mut dyn Iterator<Item = usize>| {
+        let mut prev = row_top[ic];
+        for i in rows {
+            let d = row_top[i];
+            if !d.is_finite() {
+                return None;
+            }
+            if d > prev + step {
+                return Some(i);
+            }
+            prev = d;
+        }
+        None
+    };
+    let highest = |a: usize, b: usize| {
+        row_top[a..=b]
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .reduce(f32::min)
+    };
+    let right = first_drop(&mut ((ic + 1)..=hi)).and_then(|i| highest(i, hi));
+    let left = first_drop(&mut (lo..ic).rev()).and_then(|i| highest(lo, i));
+    match (left, right) {
+        (Some(l), Some(r)) => Some(l.min(r)),
+        (l, r) => l.or(r),
+    }
 }
 
 /// Deepest dip of the surface between two higher points within rows `lo..=hi` (m). Left of

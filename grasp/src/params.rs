@@ -173,6 +173,47 @@ pub struct FittedScreen {
     /// also stays 5 mm short of the gripper's finger length.
     #[serde(default = "default_deepen_below_slope")]
     pub deepen_below_slope: f64,
+    /// Stacked objects: when the highest surface inside the object's run steps down by more
+    /// than this between neighbouring pixels, what lies beyond the step is a lower object
+    /// (a sponge resting on a box, a box on a can) that fingertips at the default depth would
+    /// close on as well — a multi-pick. The fingertips then stop `lower_margin_m` above that
+    /// lower surface, so the plates close on the top object alone, when they still reach
+    /// `min_grasp_depth_m` below its surface (m; 0 = off). Steps at the run's ends onto the
+    /// table never count: the table lies below fingertip level, outside the run.
+    #[serde(default = "default_lower_step")]
+    pub lower_step_m: f64,
+    /// See `lower_step_m`: how far above the lower object's surface the fingertips stop (m).
+    #[serde(default = "default_lower_margin")]
+    pub lower_margin_m: f64,
+    /// See `lower_step_m`: the shallowest grasp taken, below the grasped surface (m).
+    #[serde(default = "default_min_grasp_depth")]
+    pub min_grasp_depth_m: f64,
+    /// Objects cut by the image border: no grasp on a cluster whose surface — the pixels
+    /// above the support joined while neighbouring depths differ by less than 1.5 cm —
+    /// reaches the image border within `centre_search_m` of its centre. What lies beyond the
+    /// border (the object's centre of mass, its other end, a neighbour) is unknown, and a
+    /// grasp on the visible sliver of an object lying mostly outside the view slips or misses
+    /// (the simulated cell's camera sees 0.47 m of the 0.50 m workspace: replayed, one bottle
+    /// cut by the top edge took seven failed grasps in a row). Missing depth inside the image
+    /// is not the border and does not count.
+    #[serde(default = "default_true")]
+    pub skip_cut_objects: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_lower_step() -> f64 {
+    0.008
+}
+
+fn default_lower_margin() -> f64 {
+    0.004
+}
+
+fn default_min_grasp_depth() -> f64 {
+    0.008
 }
 
 fn default_max_grasp_depth() -> f64 {
@@ -230,6 +271,10 @@ impl Default for FittedScreen {
             refine_clusters: default_refine_clusters(),
             max_grasp_depth_m: default_max_grasp_depth(),
             deepen_below_slope: default_deepen_below_slope(),
+            lower_step_m: default_lower_step(),
+            lower_margin_m: default_lower_margin(),
+            min_grasp_depth_m: default_min_grasp_depth(),
+            skip_cut_objects: true,
         }
     }
 }
@@ -247,6 +292,9 @@ impl FittedScreen {
             ("screen.max_valley_m", self.max_valley_m),
             ("screen.refine_offset_m", self.refine_offset_m),
             ("screen.max_grasp_depth_m", self.max_grasp_depth_m),
+            ("screen.lower_step_m", self.lower_step_m),
+            ("screen.lower_margin_m", self.lower_margin_m),
+            ("screen.min_grasp_depth_m", self.min_grasp_depth_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(GraspError::InvalidParameter(format!(

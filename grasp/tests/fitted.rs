@@ -473,3 +473,77 @@ fn deepening_does_not_take_in_a_touching_neighbour() {
         );
     }
 }
+
+#[test]
+fn on_a_stacked_object_the_fingertips_stop_above_the_one_below() {
+    // A 1.4 cm thick pad (4.5 cm x 8 cm) on the left end of a 4 cm tall, 12 cm long box: at
+    // the default depth (3 cm below the pad) the plates would reach the box's top and close
+    // on both. The fingertips stop 4 mm above the box instead, and the opening fits the pad.
+    let f = frame(
+        &[(140, 100, 200, 140, 0.04), (140, 100, 165, 140, 0.054)],
+        &[],
+    );
+    let planner = |lower_step_m: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                lower_step_m,
+                ..FittedScreen::default()
+            }),
+            k_policy: KPolicy::Fixed(3),
+            ..*fitted().params()
+        })
+        .unwrap()
+    };
+    let on_pad = |c: &[GraspCandidate]| {
+        c.iter()
+            .find(|c| c.center.u < 163.0 && c.angle_rad.cos().abs() > 0.9)
+            .cloned()
+    };
+    let ctx = PlanContext { k: 3, seed: 5 };
+    let shallow = on_pad(&planner(0.008).plan(&f, &ctx).unwrap()).expect("a grasp on the pad");
+    let d = shallow.grasp_depth_m.expect("a commanded depth");
+    assert!((d - 0.010).abs() < 0.0025, "depth below the pad {d}");
+    assert!(
+        shallow.opening_m < 0.075,
+        "opening {} m fits the pad (4.5 cm)",
+        shallow.opening_m
+    );
+    // Without the test the same grasp spans the box too (or is not found at all).
+    let deep = on_pad(&planner(0.0).plan(&f, &ctx).unwrap());
+    assert!(
+        deep.as_ref()
+            .is_none_or(|c| c.opening_m > 0.1 && c.grasp_depth_m.is_none_or(|d| d > 0.02)),
+        "{deep:?}"
+    );
+}
+
+#[test]
+fn a_single_object_keeps_the_default_depth() {
+    // The bar alone: no step inside the run, so no commanded shallow depth.
+    let f = frame(&[(150, 80, 170, 160, 0.05)], &[]);
+    let c = plan(&fitted(), &f);
+    assert!(c[0].grasp_depth_m.is_none_or(|d| d >= 0.03), "{:?}", c[0]);
+}
+
+#[test]
+fn an_object_cut_by_the_image_border_is_not_grasped() {
+    // A 4 cm wide bar running out of the image at the top edge: only its last 8 cm are seen.
+    let f = frame(&[(150, 0, 170, 40, 0.05)], &[]);
+    let planner = |skip_cut_objects: bool| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                skip_cut_objects,
+                ..FittedScreen::default()
+            }),
+            ..*fitted().params()
+        })
+        .unwrap()
+    };
+    assert!(plan(&planner(true), &f).is_empty());
+    // Without the test the visible end is grasped across.
+    let c = plan(&planner(false), &f);
+    assert!(c.iter().any(|c| c.angle_rad.cos().abs() > 0.9), "{c:?}");
+    // The same bar inside the image is grasped with the test on.
+    let inside = frame(&[(150, 30, 170, 70, 0.05)], &[]);
+    assert!(!plan(&planner(true), &inside).is_empty());
+}
