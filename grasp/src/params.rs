@@ -188,20 +188,6 @@ pub struct FittedScreen {
     /// See `lower_step_m`: the shallowest grasp taken, below the grasped surface (m).
     #[serde(default = "default_min_grasp_depth")]
     pub min_grasp_depth_m: f64,
-    /// Objects cut by the image border: no grasp on a cluster whose surface — the pixels
-    /// above the support joined while neighbouring depths differ by less than 1.5 cm —
-    /// reaches the image border within `centre_search_m` of its centre. What lies beyond the
-    /// border (the object's centre of mass, its other end, a neighbour) is unknown, and a
-    /// grasp on the visible sliver of an object lying mostly outside the view slips or misses
-    /// (the simulated cell's camera sees 0.47 m of the 0.50 m workspace: replayed, one bottle
-    /// cut by the top edge took seven failed grasps in a row). Missing depth inside the image
-    /// is not the border and does not count.
-    #[serde(default = "default_true")]
-    pub skip_cut_objects: bool,
-}
-
-fn default_true() -> bool {
-    true
 }
 
 fn default_lower_step() -> f64 {
@@ -274,7 +260,6 @@ impl Default for FittedScreen {
             lower_step_m: default_lower_step(),
             lower_margin_m: default_lower_margin(),
             min_grasp_depth_m: default_min_grasp_depth(),
-            skip_cut_objects: true,
         }
     }
 }

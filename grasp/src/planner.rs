@@ -75,10 +75,6 @@ pub struct PlanScratch {
     order: Vec<usize>,
     /// Candidates with their (cluster, angle) index and whether their plates meet steep sides.
     ranked: Vec<(GraspCandidate, usize, bool)>,
-    /// Flood fill of [`cut_by_border`]: pixel stamps and the queue.
-    seen: Vec<u32>,
-    stamp: u32,
-    queue: Vec<u32>,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -573,13 +569,6 @@ impl GdiPlanner {
                     }
                     (cu, cv) = (best.1, best.2);
                 }
-                // An object cut by the image border: its extent is unknown, no grasp on it.
-                if let Screen::Fitted(f) = &p.screen
-                    && f.skip_cut_objects
-                    && cut_by_border(frame, support, (cu, cv), f.centre_search_m, p.hct_m, s)
-                {
-                    continue;
-                }
                 // Pass 1: the centre and four neighbours `refine_offset_m` away, if on the object.
                 let mut centres = [(cu, cv); 5];
                 let mut n_centres = 1;
@@ -769,88 +758,6 @@ impl GdiPlanner {
         });
         Ok((out, diag))
     }
-}
-
-/// A rise or drop of more than this between neighbouring pixels (m) ends the surface a flood
-/// fill follows: another object.
-const SURFACE_STEP_M: f32 = 0.015;
-
-/// Whether the surface under (cu, cv) — pixels more than `hct` above the support, joined while
-/// neighbouring depths differ by less than [`SURFACE_STEP_M`] — reaches the image border
-/// within `radius_m` of the centre: an object cut by the border, whose extent (its centre of
-/// mass, its other end) is not in the frame. Only centres within `radius_m` of the border are
-/// filled, so the test costs nothing for the rest.
-fn cut_by_border(
-    frame: &RgbdFrame,
-    support: &Support,
-    (cu, cv): (f64, f64),
-    radius_m: f64,
-    hct: f64,
-    s: &mut PlanScratch,
-) -> bool {
-    let (w, h) = (frame.width() as i64, frame.height() as i64);
-    let (u0, v0) = (cu.round() as i64, cv.round() as i64);
-    let depth = frame.depth();
-    let Some(z0) = depth.get(u0.clamp(0, w - 1) as u32, v0.clamp(0, h - 1) as u32) else {
-        return false;
-    };
-    let r = radius_m * frame.intrinsics().mean_focal() / z0 as f64;
-    let border = (u0.min(w - 1 - u0).min(v0).min(h - 1 - v0)) as f64;
-    if !(r.is_finite()) || border > r || u0 < 0 || v0 < 0 || u0 >= w || v0 >= h {
-        return false;
-    }
-    let n = (w * h) as usize;
-    if s.seen.len() != n {
-        s.seen.clear();
-        s.seen.resize(n, 0);
-        s.stamp = 0;
-    }
-    s.stamp = s.stamp.wrapping_add(1);
-    if s.stamp == 0 {
-        s.seen.fill(0);
-        s.stamp = 1;
-    }
-    let stamp = s.stamp;
-    let r2 = r * r;
-    let object = |u: i64, v: i64| -> Option<f32> {
-        let z = depth.get(u as u32, v as u32)?;
-        (support.height_above(u as u32, v as u32, z) as f64 > hct).then_some(z)
-    };
-    if object(u0, v0).is_none() {
-        return false;
-    }
-    s.queue.clear();
-    let start = (v0 * w + u0) as usize;
-    s.seen[start] = stamp;
-    s.queue.push(start as u32);
-    let mut head = 0;
-    while head < s.queue.len() {
-        let i = s.queue[head] as i64;
-        head += 1;
-        let (u, v) = (i % w, i / w);
-        if u == 0 || v == 0 || u == w - 1 || v == h - 1 {
-            return true;
-        }
-        let Some(z) = object(u, v) else { continue };
-        for (du, dv) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
-            let (nu, nv) = (u + du, v + dv);
-            let j = (nv * w + nu) as usize;
-            if s.seen[j] == stamp {
-                continue;
-            }
-            let (eu, ev) = ((nu - u0) as f64, (nv - v0) as f64);
-            if eu * eu + ev * ev > r2 {
-                continue;
-            }
-            s.seen[j] = stamp;
-            if let Some(zn) = object(nu, nv)
-                && (zn - z).abs() < SURFACE_STEP_M
-            {
-                s.queue.push(j as u32);
-            }
-        }
-    }
-    false
 }
 
 /// An all-missing depth image is an error, not an empty scene.

@@ -524,26 +524,3 @@ fn a_single_object_keeps_the_default_depth() {
     let c = plan(&fitted(), &f);
     assert!(c[0].grasp_depth_m.is_none_or(|d| d >= 0.03), "{:?}", c[0]);
 }
-
-#[test]
-fn an_object_cut_by_the_image_border_is_not_grasped() {
-    // A 4 cm wide bar running out of the image at the top edge: only its last 8 cm are seen.
-    let f = frame(&[(150, 0, 170, 40, 0.05)], &[]);
-    let planner = |skip_cut_objects: bool| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                skip_cut_objects,
-                ..FittedScreen::default()
-            }),
-            ..*fitted().params()
-        })
-        .unwrap()
-    };
-    assert!(plan(&planner(true), &f).is_empty());
-    // Without the test the visible end is grasped across.
-    let c = plan(&planner(false), &f);
-    assert!(c.iter().any(|c| c.angle_rad.cos().abs() > 0.9), "{c:?}");
-    // The same bar inside the image is grasped with the test on.
-    let inside = frame(&[(150, 30, 170, 70, 0.05)], &[]);
-    assert!(!plan(&planner(true), &inside).is_empty());
-}
