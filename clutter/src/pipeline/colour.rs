@@ -69,11 +69,12 @@ pub(super) fn colour_level(
             }
             grow(&mut s.b64, 4 * NM * w);
             if nr == 4 {
+                // The taps of map 0; map m reads the ring from offset m·w.
+                s.t4_64.clear();
+                ring_taps4(&mut s.t4_64, &lp.col_y, o, ring, 0, w);
                 for m in 0..NM {
-                    s.t4_64.clear();
-                    ring_taps4(&mut s.t4_64, &lp.col_y, o, ring, m, w);
                     let dst = &mut s.b64[m * w..4 * NM * w];
-                    yrow4(arch, &s.t4_64, ring.data(), dst, w, NM * w);
+                    yrow4(arch, &s.t4_64, &ring.data()[m * w..], dst, w, NM * w);
                 }
                 for r in 0..4 {
                     arch.dispatch(ColourFin {
@@ -84,14 +85,14 @@ pub(super) fn colour_level(
                 i += 4;
             } else if nr == 2 {
                 grow(&mut s.c64, NM * w);
+                s.q64.clear();
+                ring_taps2(&mut s.q64, &lp.col_y, o, ring, 0, w);
                 for m in 0..NM {
-                    s.q64.clear();
-                    ring_taps2(&mut s.q64, &lp.col_y, o, ring, m, w);
                     let (da, db) = (
                         &mut s.b64[m * w..(m + 1) * w],
                         &mut s.c64[m * w..(m + 1) * w],
                     );
-                    yrow2(arch, &s.q64, ring.data(), da, db);
+                    yrow2(arch, &s.q64, &ring.data()[m * w..], da, db);
                 }
                 let (ra, rb) = rows[i * w..(i + 2) * w].split_at_mut(w);
                 arch.dispatch(ColourFin {
@@ -104,10 +105,11 @@ pub(super) fn colour_level(
                 });
                 i += 2;
             } else {
+                s.p64.clear();
+                ring_taps(&mut s.p64, &lp.col_y, o, ring, 0, w);
                 for m in 0..NM {
-                    s.p64.clear();
-                    ring_taps(&mut s.p64, &lp.col_y, o, ring, m, w);
-                    yrow(arch, &s.p64, ring.data(), &mut s.b64[m * w..(m + 1) * w]);
+                    let dst = &mut s.b64[m * w..(m + 1) * w];
+                    yrow(arch, &s.p64, &ring.data()[m * w..], dst);
                 }
                 let row = &mut rows[i * w..(i + 1) * w];
                 arch.dispatch(ColourFin {

@@ -79,22 +79,20 @@ pub(super) fn contrast_level(
                 rb.next += 1;
             }
             grow(&mut s.a64, 8 * w);
+            // The taps of map 0; map m reads the ring from offset m·w.
+            s.t4_64.clear();
+            s.p64.clear();
+            if nr == 4 {
+                ring_taps4(&mut s.t4_64, &lp.con_y, o, rb, 0, w);
+            } else {
+                ring_taps(&mut s.p64, &lp.con_y, o, rb, 0, w);
+            }
             for m in 0..2 {
+                let src = &rb.data()[m * w..];
                 if nr == 4 {
-                    s.t4_64.clear();
-                    ring_taps4(&mut s.t4_64, &lp.con_y, o, rb, m, w);
-                    yrow4(
-                        arch,
-                        &s.t4_64,
-                        rb.data(),
-                        &mut s.a64[m * w..8 * w],
-                        w,
-                        2 * w,
-                    );
+                    yrow4(arch, &s.t4_64, src, &mut s.a64[m * w..8 * w], w, 2 * w);
                 } else {
-                    s.p64.clear();
-                    ring_taps(&mut s.p64, &lp.con_y, o, rb, m, w);
-                    yrow(arch, &s.p64, rb.data(), &mut s.a64[m * w..(m + 1) * w]);
+                    yrow(arch, &s.p64, src, &mut s.a64[m * w..(m + 1) * w]);
                 }
             }
             for k in 0..nr {

@@ -138,22 +138,20 @@ pub(super) fn orient_level(
                     1
                 };
                 grow(&mut s.a32, 16 * w);
+                // The taps of map 0; map m reads the ring from offset m·w.
+                s.t4_32.clear();
+                s.p32.clear();
+                if n3 == 4 {
+                    ring_taps4(&mut s.t4_32, &lp.pool_y, r, o2, 0, w);
+                } else {
+                    ring_taps(&mut s.p32, &lp.pool_y, r, o2, 0, w);
+                }
                 for m in 0..4 {
+                    let src = &o2.data()[m * w..];
                     if n3 == 4 {
-                        s.t4_32.clear();
-                        ring_taps4(&mut s.t4_32, &lp.pool_y, r, o2, m, w);
-                        yrow4(
-                            arch,
-                            &s.t4_32,
-                            o2.data(),
-                            &mut s.a32[m * w..16 * w],
-                            w,
-                            4 * w,
-                        );
+                        yrow4(arch, &s.t4_32, src, &mut s.a32[m * w..16 * w], w, 4 * w);
                     } else {
-                        s.p32.clear();
-                        ring_taps(&mut s.p32, &lp.pool_y, r, o2, m, w);
-                        yrow(arch, &s.p32, o2.data(), &mut s.a32[m * w..(m + 1) * w]);
+                        yrow(arch, &s.p32, src, &mut s.a32[m * w..(m + 1) * w]);
                     }
                 }
                 for k in 0..n3 {
@@ -178,24 +176,24 @@ pub(super) fn orient_level(
             // Column blur of the 5 maps for rows o .. o + nr (row k at a32[5w·k ..]).
             grow(&mut s.a32, 20 * w);
             let e = &mut s.a32[..20 * w];
+            // The taps of map 0; map m reads the ring from offset m·w.
+            s.t4_32.clear();
+            s.q32.clear();
+            s.p32.clear();
+            match nr {
+                4 => ring_taps4(&mut s.t4_32, &lp.ocov_y, o, o3, 0, w),
+                2 => ring_taps2(&mut s.q32, &lp.ocov_y, o, o3, 0, w),
+                _ => ring_taps(&mut s.p32, &lp.ocov_y, o, o3, 0, w),
+            }
             for m in 0..5 {
+                let src = &o3.data()[m * w..];
                 match nr {
-                    4 => {
-                        s.t4_32.clear();
-                        ring_taps4(&mut s.t4_32, &lp.ocov_y, o, o3, m, w);
-                        yrow4(arch, &s.t4_32, o3.data(), &mut e[m * w..], w, 5 * w);
-                    }
+                    4 => yrow4(arch, &s.t4_32, src, &mut e[m * w..], w, 5 * w),
                     2 => {
-                        s.q32.clear();
-                        ring_taps2(&mut s.q32, &lp.ocov_y, o, o3, m, w);
                         let (ka, kb) = e[m * w..].split_at_mut(5 * w);
-                        yrow2(arch, &s.q32, o3.data(), &mut ka[..w], &mut kb[..w]);
+                        yrow2(arch, &s.q32, src, &mut ka[..w], &mut kb[..w]);
                     }
-                    _ => {
-                        s.p32.clear();
-                        ring_taps(&mut s.p32, &lp.ocov_y, o, o3, m, w);
-                        yrow(arch, &s.p32, o3.data(), &mut e[m * w..(m + 1) * w]);
-                    }
+                    _ => yrow(arch, &s.p32, src, &mut e[m * w..(m + 1) * w]),
                 }
             }
             for k in 0..nr {
