@@ -7,7 +7,9 @@ use super::stream::{Rings, bands, ring_cap, ring_cap_rows, ring_taps, ring_taps4
 use crate::op;
 use pulp::Arch;
 
-/// Contrast clutter of one level (spec §6), f64 throughout.
+/// Contrast clutter of one level (spec §6): the DoG in f64, the pooling of |DoG| and its square
+/// in f32 (|DoG| ≥ 0 vanishes in flat regions, so E[c²] − E[c]² has no large common part to
+/// cancel there; the difference itself is taken in f64).
 pub(super) fn contrast_level(
     arch: Arch,
     par: bool,
@@ -23,9 +25,7 @@ pub(super) fn contrast_level(
     bands(par, out, w, h, rings, |o0, rows, rg| {
         // Stage 1 (ring a): DoG x-passes of L.  Stage 2 (ring b): |DoG|, its square, x-pooled.
         let Rings {
-            c64: rb,
-            scratch: s,
-            ..
+            o3: rb, scratch: s, ..
         } = rg;
         let ra = &mut s.ring64;
         rb.reset(
@@ -61,16 +61,16 @@ pub(super) fn contrast_level(
                 ring_taps(&mut s.p64, &lp.dogo_y, q, ra, 1, w);
                 yrow(arch, &s.p64, ra.data(), outer);
                 // |DoG| and its square, stored with the pooling x-pass's zero padding.
-                grow(&mut s.b64, 2 * pw);
-                let (c1, c2) = s.b64[..2 * pw].split_at_mut(pw);
+                grow(&mut s.b32, 2 * pw);
+                let (c1, c2) = s.b32[..2 * pw].split_at_mut(pw);
                 for c in [&mut *c1, &mut *c2] {
                     c[..hs].fill(0.0);
                     c[hs + w..].fill(0.0);
                 }
                 for x in 0..w {
                     let c = (inner[x] - outer[x]).abs();
-                    c1[hs + x] = c;
-                    c2[hs + x] = c * c;
+                    c1[hs + x] = c as f32;
+                    c2[hs + x] = (c * c) as f32;
                 }
                 let slot = rb.slot_mut(q);
                 let (r0, r1) = slot.split_at_mut(w);
@@ -78,28 +78,29 @@ pub(super) fn contrast_level(
                 xrow_zp(arch, &lp.con_x, c2, r1);
                 rb.next += 1;
             }
-            grow(&mut s.a64, 8 * w);
+            grow(&mut s.a32, 8 * w);
             // The taps of map 0; map m reads the ring from offset m·w.
-            s.t4_64.clear();
-            s.p64.clear();
+            s.t4_32.clear();
+            s.p32.clear();
             if nr == 4 {
-                ring_taps4(&mut s.t4_64, &lp.con_y, o, rb, 0, w);
+                ring_taps4(&mut s.t4_32, &lp.con_y, o, rb, 0, w);
             } else {
-                ring_taps(&mut s.p64, &lp.con_y, o, rb, 0, w);
+                ring_taps(&mut s.p32, &lp.con_y, o, rb, 0, w);
             }
             for m in 0..2 {
                 let src = &rb.data()[m * w..];
                 if nr == 4 {
-                    yrow4(arch, &s.t4_64, src, &mut s.a64[m * w..8 * w], w, 2 * w);
+                    yrow4(arch, &s.t4_32, src, &mut s.a32[m * w..8 * w], w, 2 * w);
                 } else {
-                    yrow(arch, &s.p64, src, &mut s.a64[m * w..(m + 1) * w]);
+                    yrow(arch, &s.p32, src, &mut s.a32[m * w..(m + 1) * w]);
                 }
             }
             for k in 0..nr {
-                let (m1, m2) = s.a64[2 * w * k..2 * w * (k + 1)].split_at(w);
+                let (m1, m2) = s.a32[2 * w * k..2 * w * (k + 1)].split_at(w);
                 let row = &mut rows[(i + k) * w..(i + k + 1) * w];
                 for x in 0..w {
-                    row[x] = (m2[x] - m1[x] * m1[x]).abs().sqrt() as f32;
+                    let (e1, e2) = (f64::from(m1[x]), f64::from(m2[x]));
+                    row[x] = (e2 - e1 * e1).abs().sqrt() as f32;
                 }
             }
             i += nr;

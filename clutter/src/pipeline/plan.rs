@@ -43,8 +43,9 @@ pub(crate) struct LevelPlan {
     pub h: usize,
     pub(super) col_x: Op1d<f64>,
     pub(super) col_y: Op1d<f64>,
-    pub(super) con_x: Op1d<f64>,
-    pub(super) con_y: Op1d<f64>,
+    /// Contrast pooling (f32: see [`super::contrast`]).
+    pub(super) con_x: Op1d<f32>,
+    pub(super) con_y: Op1d<f32>,
     /// x-passes of the inner and outer DoG Gaussians (run together, see [`xrows`]).
     pub(super) dog_x: [Op1d<f64>; 2],
     pub(super) dogi_y: Op1d<f64>,
@@ -147,8 +148,8 @@ impl LevelPlan {
             up_x_steps,
             col_x: ovl(w, &gcol),
             col_y: ovl(h, &gcol),
-            con_x: ovl(w, &gcon),
-            con_y: ovl(h, &gcon),
+            con_x: ovl(w, &gcon).to_f32(),
+            con_y: ovl(h, &gcon).to_f32(),
             dog_x: [conv(w, &gi), conv(w, &go)],
             dogi_y: conv(h, &gi),
             dogo_y: conv(h, &go),
