@@ -195,12 +195,14 @@ impl WithSimd for ColourFin<'_> {
 /// guess (≤ 3.5 % off) and 4 division-free Newton steps `r += r(1 − x r³)/3`, then `x r²`.
 /// libm's `cbrt` (and Newton on the cube root itself, one division per step) were a measurable
 /// share of the frame time.  Branch-free so that it vectorises; `x = 0` (and subnormal `x`)
-/// give 0.
+/// give 0.  The guess divides only the upper 32 bits of `x` by 3 (a 64-bit division by a
+/// constant has no vector form on x86; a 32-bit one has), which moves it by < 2⁻²⁰ relative.
 #[inline(always)]
 pub(super) fn cbrt_fast(x: f64) -> f64 {
     let pos = x >= f64::MIN_POSITIVE;
     let xs = if pos { x } else { 1.0 };
-    let mut r = f64::from_bits(0x553E_F0FF_289D_D796 - xs.to_bits() / 3);
+    let hi = (xs.to_bits() >> 32) as u32;
+    let mut r = f64::from_bits(u64::from(0x553E_F0FF_u32 - hi / 3) << 32);
     for _ in 0..4 {
         r += r * (1.0 - xs * r * r * r) * (1.0 / 3.0);
     }
