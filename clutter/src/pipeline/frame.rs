@@ -4,9 +4,10 @@ use super::buffers::{Buffers, LevelBufs, buf, grow, resize};
 use super::colour::colour_level;
 use super::contrast::contrast_level;
 use super::orientation::orient_level;
-use super::plan::shared_plan;
+use super::plan::{binom5_sqrt2, shared_plan};
 use super::rows::{push_taps, xrow, yrow};
 use super::stream::for_rows;
+use crate::op;
 use crate::params::FcParams;
 use pulp::{Arch, Simd, WithSimd};
 
@@ -22,6 +23,77 @@ impl WithSimd for LabRows<'_> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
         crate::lab::lab_rows(self.t, self.rgb, self.l, self.a, self.b);
+    }
+}
+
+/// The pyramid's x-pass of one row (spec §3): the reflect-101 binom5 filter at the even
+/// samples only, `dst[j] = Σ_t p_t · src[refl(2j + t − 2)]`, without a padded copy of the row
+/// (that 5 KB copy per row went through `rep movsb` and cost ≈ 4 % of a frame).  The products
+/// are summed in the order of [`crate::op::padded_core`] (fused on the vector levels), so the
+/// values are those of filtering the whole row and keeping every other sample.
+pub(super) struct PyrRow<'a> {
+    pub(super) src: &'a [f64],
+    pub(super) dst: &'a mut [f64],
+    /// Scratch for the even and odd samples.
+    pub(super) even: &'a mut Vec<f64>,
+    pub(super) odd: &'a mut Vec<f64>,
+}
+impl WithSimd for PyrRow<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        if std::any::TypeId::of::<S>() == std::any::TypeId::of::<pulp::Scalar>() {
+            pyr_row::<false>(self.src, self.dst, self.even, self.odd);
+        } else {
+            pyr_row::<true>(self.src, self.dst, self.even, self.odd);
+        }
+    }
+}
+
+#[inline(always)]
+fn pyr_row<const FMA: bool>(src: &[f64], dst: &mut [f64], even: &mut Vec<f64>, odd: &mut Vec<f64>) {
+    let k = binom5_sqrt2();
+    let n = src.len();
+    let border = |j: usize| {
+        let mut acc = 0.0;
+        for (t, &kt) in k.iter().enumerate() {
+            let i = op::refl(2 * j as isize + t as isize - 2, n);
+            acc = op::madd::<f64, FMA>(kt, src[i], acc);
+        }
+        acc
+    };
+    // Interior: 2j − 2 ≥ 0 and 2j + 2 ≤ n − 1, i.e. 1 ≤ j < j1.
+    let j1 = if n >= 3 { (n - 3) / 2 + 1 } else { 1 };
+    let j1 = j1.min(dst.len()).max(1);
+    // Even and odd samples apart (contiguous, so that the sum below vectorises):
+    // dst[j] = k0·e[j−1] + k1·o[j−1] + k2·e[j] + k3·o[j] + k4·e[j+1].
+    let half = n / 2;
+    grow(even, half + 1);
+    grow(odd, half);
+    for (i, pair) in src.chunks_exact(2).enumerate() {
+        even[i] = pair[0];
+        odd[i] = pair[1];
+    }
+    if n % 2 == 1 {
+        even[half] = src[n - 1];
+    }
+    if let Some(d) = dst.first_mut() {
+        *d = border(0);
+    }
+    if j1 > 1 {
+        let m = j1 - 1;
+        let (e0, e1, e2) = (&even[..m], &even[1..m + 1], &even[2..m + 2]);
+        let (o0, o1) = (&odd[..m], &odd[1..m + 1]);
+        for (i, d) in dst[1..j1].iter_mut().enumerate() {
+            let mut acc = op::madd::<f64, FMA>(k[0], e0[i], 0.0);
+            acc = op::madd::<f64, FMA>(k[1], o0[i], acc);
+            acc = op::madd::<f64, FMA>(k[2], e1[i], acc);
+            acc = op::madd::<f64, FMA>(k[3], o1[i], acc);
+            *d = op::madd::<f64, FMA>(k[4], e2[i], acc);
+        }
+    }
+    for (j, d) in dst.iter_mut().enumerate().skip(j1) {
+        *d = border(j);
     }
 }
 
@@ -82,17 +154,12 @@ pub(crate) fn compute(
             let src = &cur[k].lab[c];
             let tb = buf(t64, lp.h * nw);
             for_rows(par, tb, nw, scratch, |y, row, s| {
-                // Full-resolution filter (vectorised), then keep the even samples.
-                grow(&mut s.a64, lp.w);
-                xrow(
-                    arch,
-                    &lp.pyr_full_x,
-                    &src[y * lp.w..(y + 1) * lp.w],
-                    &mut s.a64[..lp.w],
-                );
-                for (d, v) in row.iter_mut().zip(s.a64.iter().step_by(2)) {
-                    *d = *v;
-                }
+                arch.dispatch(PyrRow {
+                    src: &src[y * lp.w..(y + 1) * lp.w],
+                    dst: row,
+                    even: &mut s.a64,
+                    odd: &mut s.b64,
+                });
             });
             let dst = &mut rest[0].lab[c];
             resize(dst, nw * nh);

@@ -62,8 +62,6 @@ pub(crate) struct LevelPlan {
     pub(super) ocov_y: Op1d<f32>,
     /// To the next level (None on the coarsest).
     pub(super) pyr: Option<(Op1d<f64>, Op1d<f64>)>,
-    /// Full-resolution reflect-101 binom5 row filter (the x-pass of `pyr`, before decimation).
-    pub(super) pyr_full_x: Op1d<f64>,
     /// Row filters of the zero-insert upsampling steps to level 0 (x-pass of `up`, vectorised).
     pub(super) up_x_steps: Vec<Op1d<f32>>,
     /// Upsampling to the full-size grid, cropped (None on level 0).
@@ -131,8 +129,6 @@ impl LevelPlan {
             };
             (chain(w, full.0), chain(h, full.1))
         });
-        let b5 = binom5_sqrt2();
-        let pyr_full_x = Op1d::probe(w, 4, |x| op::conv_refl(x, &b5)).with_pad(&b5, false);
         let up_x_steps = (0..level)
             .map(|j| {
                 let n = w << (j + 1);
@@ -144,7 +140,6 @@ impl LevelPlan {
         LevelPlan {
             w,
             h,
-            pyr_full_x,
             up_x_steps,
             col_x: ovl(w, &gcol),
             col_y: ovl(h, &gcol),
