@@ -183,10 +183,21 @@ pub(crate) fn compute(
         contrast_level(arch, par, lp, &lb.lab[0], rings, fcon);
         orient_level(arch, par, lp, &lb.lab[0], rings, fori);
     }
-    // Collapse.
+    // Collapse.  The upsampled level 1 covers the whole image (its size is ≥ the image's), so
+    // its pass writes max(level 0, U) directly; the copy of level 0 is only made otherwise.
+    let covers = |k: usize| {
+        plan.levels
+            .get(k)
+            .and_then(|lp| lp.up.as_ref())
+            .is_some_and(|(ux, uy)| ux.n_out == w && uy.n_out == h)
+    };
     for (fi, out) in collapsed.iter_mut().enumerate() {
         resize(out, w * h);
-        out.copy_from_slice(&levels[0].feat[fi]);
+        let f0 = &levels[0].feat[fi];
+        let fused = covers(1);
+        if !fused {
+            out.copy_from_slice(f0);
+        }
         for k in 1..nl {
             let lp = &plan.levels[k];
             let (ux, uy) = lp.up.as_ref().expect("level > 0");
@@ -194,15 +205,25 @@ pub(crate) fn compute(
             let src = &levels[k].feat[fi];
             let tb = buf(t32, lp.h * cw);
             for_rows(par, tb, cw, scratch, |y, row, s| {
-                // Zero-insert + 5-tap filter, once per level step, then crop.
+                // Zero-insert + 5-tap filter, once per level step, then crop (the last step
+                // writes into `row` when it is exactly `cw` long).
                 let mut n = lp.w;
                 grow(&mut s.b32, lp.w << k);
-                s.b32[..n].copy_from_slice(&src[y * lp.w..(y + 1) * lp.w]);
-                for step in &lp.up_x_steps {
+                let steps = lp.up_x_steps.len();
+                for (j, step) in lp.up_x_steps.iter().enumerate() {
                     grow(&mut s.a32, 2 * n);
-                    for (pair, &v) in s.a32[..2 * n].chunks_exact_mut(2).zip(&s.b32[..n]) {
+                    let from = if j == 0 {
+                        &src[y * lp.w..(y + 1) * lp.w]
+                    } else {
+                        &s.b32[..n]
+                    };
+                    for (pair, &v) in s.a32[..2 * n].chunks_exact_mut(2).zip(from) {
                         pair[0] = v;
                         pair[1] = 0.0;
+                    }
+                    if j + 1 == steps && 2 * n == cw {
+                        xrow(arch, step, &s.a32[..2 * n], row);
+                        return;
                     }
                     xrow(arch, step, &s.a32[..2 * n], &mut s.b32[..2 * n]);
                     n *= 2;
@@ -210,13 +231,21 @@ pub(crate) fn compute(
                 row.copy_from_slice(&s.b32[..cw]);
             });
             let t = &*tb;
+            let first = k == 1 && fused;
             for_rows(par, &mut out[..ch * w], w, scratch, |o, row, s| {
                 s.p32.clear();
                 push_taps(&mut s.p32, uy, o, 0, 1, cw, 1.0);
                 grow(&mut s.a32, cw);
                 yrow(arch, &s.p32, t, &mut s.a32[..cw]);
-                for (m, &u) in row[..cw].iter_mut().zip(&s.a32) {
-                    *m = m.max(u);
+                if first {
+                    let base = &f0[o * w..o * w + cw];
+                    for ((m, &u), &b) in row[..cw].iter_mut().zip(&s.a32).zip(base) {
+                        *m = b.max(u);
+                    }
+                } else {
+                    for (m, &u) in row[..cw].iter_mut().zip(&s.a32) {
+                        *m = m.max(u);
+                    }
                 }
             });
         }
