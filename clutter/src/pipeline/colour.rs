@@ -160,7 +160,7 @@ impl WithSimd for ColourProducts<'_> {
     }
 }
 
-/// Colour covariance determinant → `det^(1/6)`, element-wise over the 9 blurred rows.
+/// Colour covariance determinant (f64) → `det^(1/6)`, element-wise over the 9 blurred rows.
 pub(super) struct ColourFin<'a> {
     pub(super) e: &'a [f64],
     pub(super) out: &'a mut [f32],
@@ -186,7 +186,9 @@ impl WithSimd for ColourFin<'_> {
             let cab = eab[x] - ma * mb;
             let det = cll * (caa * cbb - cab * cab) - cla * (cla * cbb - cab * clb)
                 + clb * (cla * cab - caa * clb);
-            self.out[x] = cbrt_fast(det.max(0.0).sqrt()) as f32;
+            // det^(1/6) = √∛det: the cube root in f64, the square root of its f32 rounding
+            // (16 lanes instead of 8; the result is f32 anyway).
+            self.out[x] = (cbrt_fast(det.max(0.0)) as f32).sqrt();
         }
     }
 }

@@ -281,7 +281,8 @@ impl WithSimd for OrientFin<'_> {
             let c11 = f64::from(ehh[x]) - mh * mh + 0.001;
             let c12 = f64::from(ehd[x]) - mh * md;
             let c22 = f64::from(edd[x]) - md * md + 0.001;
-            self.out[x] = (c11 * c22 - c12 * c12).max(0.0).sqrt().sqrt() as f32;
+            // The determinant in f64 (it cancels), its fourth root in f32 (the output's type).
+            self.out[x] = (((c11 * c22 - c12 * c12).max(0.0)) as f32).sqrt().sqrt();
         }
     }
 }
