@@ -199,7 +199,7 @@ pub fn load_depth(
 /// does not).
 fn load_error(e: dispick::core::Error, path: &Path, camera: &CameraFile) -> CliError {
     match e {
-        dispick::core::Error::InvalidParameter(m) => CliError::option("--depth-scale", m),
+        dispick::core::Error::InvalidParameter(p) => CliError::option("--depth-scale", p.reason),
         dispick::core::Error::Format { path: p, message } if message.contains("has no unit") => {
             CliError::file(
                 p,

@@ -35,7 +35,7 @@ impl From<ClutterError> for dispick_core::Error {
                 dispick_core::Error::ImageTooSmall { width, height, min }
             }
             ClutterError::EmptyImage => dispick_core::Error::EmptyImage,
-            ClutterError::InvalidParameter(s) => dispick_core::Error::InvalidParameter(s),
+            e @ ClutterError::InvalidParameter(_) => dispick_core::Error::component(e),
             ClutterError::Core(e) => e,
         }
     }

@@ -1,6 +1,6 @@
 //! Pinhole camera intrinsics and the `camera.json` format.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::geometry::Pixel;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -50,7 +50,7 @@ impl CameraIntrinsics {
             width,
             height,
         };
-        k.validate()?;
+        k.validate().map_err(Error::InvalidIntrinsics)?;
         Ok(k)
     }
 
@@ -67,32 +67,30 @@ impl CameraIntrinsics {
         }
     }
 
-    /// Checks the invariants listed on the type.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::InvalidIntrinsics(m));
+    /// Checks the invariants listed on the type; the error names the field. Constructors turn
+    /// it into [`Error::InvalidIntrinsics`].
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if self.width == 0 || self.height == 0 {
-            return bad(format!(
-                "image size {}x{} is empty",
-                self.width, self.height
+            return Err(ParamError::new(
+                if self.width == 0 { "width" } else { "height" },
+                format!("image size {}x{} is empty", self.width, self.height),
             ));
         }
         crate::io::check_image_size(self.width as u64, self.height as u64, "image size")
-            .map_err(Error::InvalidIntrinsics)?;
+            .map_err(|m| ParamError::new("width", m))?;
         for (name, f) in [("fx", self.fx), ("fy", self.fy)] {
-            if !f.is_finite() || f <= 0.0 {
-                return bad(format!("{name} = {f} must be finite and positive"));
-            }
+            ParamError::check_positive(name, f)?;
         }
         if !self.cx.is_finite() || self.cx < -0.5 || self.cx > self.width as f64 - 0.5 {
-            return bad(format!(
-                "cx = {} outside the image width {}",
-                self.cx, self.width
+            return Err(ParamError::new(
+                "cx",
+                format!("{} is outside the image width {}", self.cx, self.width),
             ));
         }
         if !self.cy.is_finite() || self.cy < -0.5 || self.cy > self.height as f64 - 0.5 {
-            return bad(format!(
-                "cy = {} outside the image height {}",
-                self.cy, self.height
+            return Err(ParamError::new(
+                "cy",
+                format!("{} is outside the image height {}", self.cy, self.height),
             ));
         }
         Ok(())
@@ -103,15 +101,16 @@ impl CameraIntrinsics {
     /// Errors when the point is not finite or not in front of the camera (z <= 0).
     pub fn project(&self, p: &Point3<f64>) -> Result<Pixel> {
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "cannot project non-finite point {p}"
-            )));
+            return Err(
+                ParamError::new("p", format!("cannot project non-finite point {p}")).into(),
+            );
         }
         if p.z <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "cannot project point behind the camera (z = {} m)",
-                p.z
-            )));
+            return Err(ParamError::new(
+                "p",
+                format!("cannot project a point behind the camera (z = {} m)", p.z),
+            )
+            .into());
         }
         Ok(Pixel::new(
             self.fx * p.x / p.z + self.cx,
@@ -122,9 +121,7 @@ impl CameraIntrinsics {
     /// Back-projects pixel (u, v) at camera-z `depth_m` (metres) to a point in the camera frame.
     pub fn deproject(&self, u: f64, v: f64, depth_m: f64) -> Result<Point3<f64>> {
         if !(u.is_finite() && v.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "non-finite pixel ({u}, {v})"
-            )));
+            return Err(ParamError::new("u, v", format!("non-finite pixel ({u}, {v})")).into());
         }
         if !depth_m.is_finite() || depth_m <= 0.0 {
             return Err(Error::InvalidDepth(format!(
@@ -163,17 +160,23 @@ impl CameraIntrinsics {
     /// vertically (0.5 = half resolution). Uses the pixel-centre convention.
     pub fn scaled(&self, sx: f64, sy: f64) -> Result<Self> {
         if !(sx.is_finite() && sy.is_finite()) || sx <= 0.0 || sy <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "scale factors ({sx}, {sy}) must be finite and positive"
-            )));
+            return Err(ParamError::new(
+                "sx, sy",
+                format!("scale factors ({sx}, {sy}) must be finite and positive"),
+            )
+            .into());
         }
         let w = (self.width as f64 * sx).round();
         let h = (self.height as f64 * sy).round();
         if w < 1.0 || h < 1.0 || w > u32::MAX as f64 || h > u32::MAX as f64 {
-            return Err(Error::InvalidParameter(format!(
-                "scaling {}x{} by ({sx}, {sy}) gives an empty or huge image",
-                self.width, self.height
-            )));
+            return Err(ParamError::new(
+                "sx, sy",
+                format!(
+                    "scaling {}x{} by ({sx}, {sy}) gives an empty or huge image",
+                    self.width, self.height
+                ),
+            )
+            .into());
         }
         CameraIntrinsics::new(
             self.fx * sx,

@@ -1,6 +1,6 @@
 //! Per-pixel clutter maps and their global and local scores.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::geometry::{Pixel, PixelRect, Workspace};
 
 /// The three feature maps Feature Congestion combines, each the size of the image.
@@ -39,12 +39,16 @@ impl ClutterMap {
             )));
         }
         if let Some(i) = data.iter().position(|x| !x.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "clutter map value {} at pixel ({}, {}) is not finite",
-                data[i],
-                i % width as usize,
-                i / width as usize
-            )));
+            return Err(ParamError::new(
+                "data",
+                format!(
+                    "clutter map value {} at pixel ({}, {}) is not finite",
+                    data[i],
+                    i % width as usize,
+                    i / width as usize
+                ),
+            )
+            .into());
         }
         let (w, h) = (width as usize, height as usize);
         let mut integral = vec![0.0f64; (w + 1) * (h + 1)];
@@ -158,10 +162,14 @@ impl ClutterMap {
     /// the local clutter score of a grasp. Errors on non-finite input or when no pixel is covered.
     pub fn local_disc(&self, center: Pixel, radius_px: f64) -> Result<f64> {
         if !center.is_finite() || !radius_px.is_finite() || radius_px < 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "disc at ({}, {}) with radius {radius_px} px",
-                center.u, center.v
-            )));
+            return Err(ParamError::new(
+                "center, radius_px",
+                format!(
+                    "disc at ({}, {}) with radius {radius_px} px must be finite, radius ≥ 0",
+                    center.u, center.v
+                ),
+            )
+            .into());
         }
         let (w, h) = (self.width as i64, self.height as i64);
         let r2 = radius_px * radius_px;

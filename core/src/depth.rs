@@ -1,6 +1,6 @@
 //! Depth images in metres.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use std::path::Path;
 
 /// Depth in metres along the camera z axis, row-major, `NaN` where depth is missing.
@@ -261,9 +261,11 @@ impl DepthImage {
     ) -> Result<Self> {
         let path = label.as_ref();
         if !metres_per_unit.is_finite() || metres_per_unit <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "depth scale {metres_per_unit} m/unit must be finite and positive"
-            )));
+            return Err(ParamError::new(
+                "metres_per_unit",
+                format!("depth scale {metres_per_unit} m/unit must be finite and positive"),
+            )
+            .into());
         }
         let img = crate::io::decode_checked(path, bytes, "depth PNG", None)?;
         let luma = match img {
@@ -292,9 +294,11 @@ impl DepthImage {
     pub fn save_png_u16(&self, path: impl AsRef<Path>, metres_per_unit: f64) -> Result<()> {
         let path = path.as_ref();
         if !metres_per_unit.is_finite() || metres_per_unit <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "depth scale {metres_per_unit} m/unit must be finite and positive"
-            )));
+            return Err(ParamError::new(
+                "metres_per_unit",
+                format!("depth scale {metres_per_unit} m/unit must be finite and positive"),
+            )
+            .into());
         }
         let raw: Vec<u16> = self
             .data
@@ -441,9 +445,12 @@ impl DepthUnits {
 
     /// The scale of the rule on the type: `explicit` (checked), else camera.json's. `None` means
     /// "the format's own unit" (see [`DepthImage::load`]).
-    pub fn scale(&self, explicit: Option<f64>) -> std::result::Result<Option<f64>, String> {
+    /// The error names `depth_scale`.
+    pub fn scale(&self, explicit: Option<f64>) -> std::result::Result<Option<f64>, ParamError> {
         if let Some(s) = explicit {
-            return check_depth_scale(s, "--depth-scale").map(Some);
+            return check_depth_scale(s, "the depth scale")
+                .map(Some)
+                .map_err(|m| ParamError::new("depth_scale", m));
         }
         Ok(self.depth_scale.or(self.units_factor))
     }

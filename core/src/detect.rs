@@ -13,7 +13,7 @@
 //! gives a hull of the visible floor only); a bin standing on a table whose surface lies within
 //! the floor band (1 cm by default) of the bin floor is taken for the table.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::frame::RgbdFrame;
 use crate::geometry::{Mask, PixelRect, Workspace};
 use serde::{Deserialize, Serialize};
@@ -55,33 +55,22 @@ impl Default for WorkspaceDetectParams {
 }
 
 impl WorkspaceDetectParams {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<()> {
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         for (n, x) in [
             ("floor_band_m", self.floor_band_m),
             ("wall_height_m", self.wall_height_m),
             ("ring_m", self.ring_m),
         ] {
-            if !x.is_finite() || x <= 0.0 {
-                return Err(Error::InvalidParameter(format!(
-                    "{n} = {x} must be finite and positive"
-                )));
-            }
+            ParamError::check_positive(n, x)?;
         }
-        if !self.wall_margin_m.is_finite() || self.wall_margin_m < 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "wall_margin_m = {} must be finite and non-negative",
-                self.wall_margin_m
-            )));
-        }
+        ParamError::check_non_negative("wall_margin_m", self.wall_margin_m)?;
         for (n, x) in [
             ("wall_fraction", self.wall_fraction),
             ("min_patch_fraction", self.min_patch_fraction),
         ] {
             if !(0.0..=1.0).contains(&x) {
-                return Err(Error::InvalidParameter(format!(
-                    "{n} = {x} must be in [0, 1]"
-                )));
+                return Err(ParamError::new(n, format!("must be in [0, 1], got {x}")));
             }
         }
         Ok(())

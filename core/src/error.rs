@@ -2,6 +2,76 @@
 
 use std::path::PathBuf;
 
+/// A parameter outside its valid range: which one, and why.
+///
+/// The one parameter error of the workspace. Every `validate()` of a parameter struct returns
+/// `Result<(), ParamError>`, and every crate's error enum holds it in an
+/// `InvalidParameter(#[from] ParamError)` variant, so `?` converts it and a caller can match the
+/// field by name, whichever crate raised it:
+///
+/// ```
+/// use dispick_core::{Error, ParamError, TopDownParams};
+///
+/// let p = TopDownParams { max_side: 10, ..Default::default() };
+/// let e: Error = p.validate().unwrap_err().into();
+/// assert!(matches!(&e, Error::InvalidParameter(p) if p.name == "max_side"));
+/// assert_eq!(
+///     ParamError::new("max_side", "must be at least 49, got 10").within("topdown").to_string(),
+///     "invalid parameter `topdown.max_side`: must be at least 49, got 10"
+/// );
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("invalid parameter `{name}`: {reason}")]
+#[non_exhaustive]
+pub struct ParamError {
+    /// The parameter: a field of the struct that was validated, dotted for a nested one
+    /// (`screen.max_palm_hit`), or the name of a function argument (`sx`).
+    pub name: String,
+    /// What is wrong with its value, for example `must be finite and positive, got -1`.
+    pub reason: String,
+}
+
+impl ParamError {
+    /// Parameter `name` is invalid because of `reason`.
+    pub fn new(name: impl Into<String>, reason: impl Into<String>) -> Self {
+        ParamError {
+            name: name.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The same error with the name seen from the enclosing struct: `prefix.name` (`lct_m`
+    /// checked inside the `gdi` table becomes `gdi.lct_m`).
+    pub fn within(mut self, prefix: &str) -> Self {
+        self.name = format!("{prefix}.{}", self.name);
+        self
+    }
+
+    /// `Ok` when `value` is finite and > 0, else an error naming `name`.
+    pub fn check_positive(name: &str, value: f64) -> std::result::Result<(), ParamError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::new(
+                name,
+                format!("must be finite and positive, got {value}"),
+            ))
+        }
+    }
+
+    /// `Ok` when `value` is finite and ≥ 0, else an error naming `name`.
+    pub fn check_non_negative(name: &str, value: f64) -> std::result::Result<(), ParamError> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::new(
+                name,
+                format!("must be finite and non-negative, got {value}"),
+            ))
+        }
+    }
+}
+
 /// Result alias used throughout dispick.
 pub type Result<T> = std::result::Result<T, Error>;
 
@@ -11,9 +81,10 @@ pub type Result<T> = std::result::Result<T, Error>;
 #[non_exhaustive]
 pub enum Error {
     /// Camera intrinsics that are not finite, have non-positive focal lengths, a principal point
-    /// outside the image or an empty image size.
-    #[error("invalid camera intrinsics: {0}")]
-    InvalidIntrinsics(String),
+    /// outside the image or an empty image size; the parameter error names the field (`fx`,
+    /// `cx`, `width`, ...).
+    #[error("invalid camera intrinsics: `{}` {}", .0.name, .0.reason)]
+    InvalidIntrinsics(ParamError),
     /// Two inputs whose sizes must agree do not.
     #[error("size mismatch: {0}")]
     SizeMismatch(String),
@@ -33,9 +104,10 @@ pub enum Error {
     /// An image with zero pixels.
     #[error("empty image (zero width or height)")]
     EmptyImage,
-    /// A parameter outside its valid range.
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
+    /// A parameter (a field of a parameter struct or an argument) outside its valid range. Every
+    /// component crate's parameter error converts into this variant unchanged.
+    #[error(transparent)]
+    InvalidParameter(#[from] ParamError),
     /// A scene that has nothing to work on (no workspace pixels, no valid support, ...).
     #[error("empty scene: {0}")]
     EmptyScene(String),

@@ -47,7 +47,7 @@ impl CameraFile {
     /// file's `depth_scale` / `depth_units`; `None` means the depth format's own unit. An explicit
     /// scale that is not finite and positive is [`Error::InvalidParameter`].
     pub fn depth_scale(&self, explicit: Option<f64>) -> Result<Option<f64>> {
-        self.units.scale(explicit).map_err(Error::InvalidParameter)
+        Ok(self.units.scale(explicit)?)
     }
 
     /// Loads a depth file of this camera (`.npy` or 16-bit `.png`, see [`DepthImage::load`]) with
@@ -289,7 +289,10 @@ mod tests {
         assert!((files.load(Some(0.001)).unwrap().depth().at(0, 0) - 0.5).abs() < 1e-6);
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             let e = files.load(Some(bad)).unwrap_err();
-            assert!(matches!(e, Error::InvalidParameter(_)), "{bad}: {e}");
+            assert!(
+                matches!(&e, Error::InvalidParameter(p) if p.name == "depth_scale"),
+                "{bad}: {e}"
+            );
         }
         // camera.json's unit applies to a background capture too, and its size is checked.
         let mm = CAMERA.replace('}', r#", "depth_units": "mm"}"#);

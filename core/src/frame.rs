@@ -2,7 +2,7 @@
 
 use crate::camera::CameraIntrinsics;
 use crate::depth::DepthImage;
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::geometry::{Mask, Workspace};
 use image::RgbImage;
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -43,19 +43,23 @@ impl Default for PlaneFitParams {
 }
 
 impl PlaneFitParams {
-    fn validate(&self) -> Result<()> {
-        if self.iterations == 0 || self.max_points < 3 || self.score_points < 3 {
-            return Err(Error::InvalidParameter(
-                "plane fit needs at least one iteration and three points".into(),
-            ));
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        if self.iterations == 0 {
+            return Err(ParamError::new("iterations", "must be at least 1, got 0"));
         }
-        if !self.inlier_threshold_m.is_finite() || self.inlier_threshold_m <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "plane inlier threshold {} m must be finite and positive",
-                self.inlier_threshold_m
-            )));
+        for (name, n) in [
+            ("max_points", self.max_points),
+            ("score_points", self.score_points),
+        ] {
+            if n < 3 {
+                return Err(ParamError::new(
+                    name,
+                    format!("must be at least 3, got {n}"),
+                ));
+            }
         }
-        Ok(())
+        ParamError::check_positive("inlier_threshold_m", self.inlier_threshold_m)
     }
 }
 
@@ -160,7 +164,7 @@ impl RgbdFrame {
     /// A frame; colour, depth and intrinsics must all have the same size. The background defaults
     /// to a plane fit, the workspace to the whole image.
     pub fn new(rgb: RgbImage, depth: DepthImage, intrinsics: CameraIntrinsics) -> Result<Self> {
-        intrinsics.validate()?;
+        intrinsics.validate().map_err(Error::InvalidIntrinsics)?;
         let (w, h) = rgb.dimensions();
         if w == 0 || h == 0 {
             return Err(Error::EmptyImage);
@@ -382,9 +386,11 @@ impl RgbdFrame {
     /// above the support.
     pub fn object_mask(&self, min_height_m: f32) -> Result<Mask> {
         if !min_height_m.is_finite() {
-            return Err(Error::InvalidParameter(format!(
-                "object height threshold {min_height_m} m must be finite"
-            )));
+            return Err(ParamError::new(
+                "min_height_m",
+                format!("object height threshold {min_height_m} m must be finite"),
+            )
+            .into());
         }
         let support = self.support()?;
         let (w, h) = (self.width(), self.height());

@@ -1,6 +1,6 @@
 //! Pixels, rectangles, masks and the workspace.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use serde::{Deserialize, Serialize};
 
 /// A sub-pixel image position: (u, v) = (column, row), origin top-left, pixel centres at integers.
@@ -57,9 +57,11 @@ impl PixelRect {
     /// A non-empty rectangle.
     pub fn new(u0: u32, v0: u32, u1: u32, v1: u32) -> Result<Self> {
         if u1 <= u0 || v1 <= v0 {
-            return Err(Error::InvalidParameter(format!(
-                "rectangle [{u0}, {u1}) x [{v0}, {v1}) is empty"
-            )));
+            return Err(ParamError::new(
+                "u0, v0, u1, v1",
+                format!("rectangle [{u0}, {u1}) x [{v0}, {v1}) is empty"),
+            )
+            .into());
         }
         Ok(PixelRect { u0, v0, u1, v1 })
     }

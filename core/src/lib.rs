@@ -52,7 +52,7 @@ pub use depth::{
     median_in_place,
 };
 pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect_workspace};
-pub use error::{Error, Result};
+pub use error::{Error, ParamError, Result};
 pub use files::{CameraFile, FrameFiles};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
 pub use geometry::{Mask, Pixel, PixelRect, Workspace};

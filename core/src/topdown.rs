@@ -18,7 +18,7 @@
 
 use crate::camera::CameraIntrinsics;
 use crate::depth::DepthImage;
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::frame::{Background, Plane, RgbdFrame};
 use crate::geometry::{Mask, Pixel, Workspace};
 use crate::types::{GraspCandidate, PushPlan};
@@ -85,47 +85,43 @@ impl Default for TopDownParams {
 }
 
 impl TopDownParams {
-    /// Checks the parameters.
-    ///
-    /// Errors: [`Error::InvalidParameter`] for non-finite or out-of-range values.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::InvalidParameter(m));
+    /// Checks the parameters; the error names the field.
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if !(self.min_tilt_deg.is_finite() && (0.0..90.0).contains(&self.min_tilt_deg)) {
-            return bad(format!(
-                "min_tilt_deg must be in [0, 90), got {}",
-                self.min_tilt_deg
+            return Err(ParamError::new(
+                "min_tilt_deg",
+                format!("must be in [0, 90), got {}", self.min_tilt_deg),
             ));
         }
         if self.max_side < 49 {
-            return bad(format!(
-                "max_side must be at least 49, got {}",
-                self.max_side
+            return Err(ParamError::new(
+                "max_side",
+                format!("must be at least 49, got {}", self.max_side),
             ));
         }
-        if !(self.max_jump_m.is_finite()
-            && self.max_jump_m >= 0.0
-            && self.max_jump_rel.is_finite()
-            && self.max_jump_rel >= 0.0)
-        {
-            return bad("max_jump_m and max_jump_rel must be finite and ≥ 0".into());
-        }
+        ParamError::check_non_negative("max_jump_m", self.max_jump_m)?;
+        ParamError::check_non_negative("max_jump_rel", self.max_jump_rel)?;
         if !(self.min_height_m.is_finite()
             && self.max_height_m.is_finite()
             && self.min_height_m < self.max_height_m)
         {
-            return bad(format!(
-                "need finite min_height_m < max_height_m, got {} and {}",
-                self.min_height_m, self.max_height_m
+            return Err(ParamError::new(
+                "min_height_m",
+                format!(
+                    "need finite min_height_m < max_height_m, got {} and {}",
+                    self.min_height_m, self.max_height_m
+                ),
             ));
         }
-        if !(self.virtual_distance_m.is_finite()
-            && self.virtual_distance_m > 0.0
-            && self.surface_band_m.is_finite()
-            && self.surface_band_m >= 0.0
-            && self.speck_max_height_m.is_finite()
-            && self.speck_max_area_m2.is_finite())
-        {
-            return bad("virtual_distance_m must be > 0 and surface_band_m ≥ 0".into());
+        ParamError::check_positive("virtual_distance_m", self.virtual_distance_m)?;
+        ParamError::check_non_negative("surface_band_m", self.surface_band_m)?;
+        for (name, v) in [
+            ("speck_max_height_m", self.speck_max_height_m),
+            ("speck_max_area_m2", self.speck_max_area_m2),
+        ] {
+            if !v.is_finite() {
+                return Err(ParamError::new(name, format!("must be finite, got {v}")));
+            }
         }
         Ok(())
     }
@@ -203,15 +199,19 @@ impl TopDownView {
             && (n.norm() - 1.0).abs() < 1e-6
             && plane.offset.is_finite())
         {
-            return Err(Error::InvalidParameter(format!(
-                "the support normal must be a finite unit vector, got {n:?}"
-            )));
+            return Err(ParamError::new(
+                "plane",
+                format!("the support normal must be a finite unit vector, got {n:?}"),
+            )
+            .into());
         }
         let distance = -plane.offset;
         if distance <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "the camera must be in front of the support (distance {distance} m)"
-            )));
+            return Err(ParamError::new(
+                "plane",
+                format!("the camera must be in front of the support (distance {distance} m)"),
+            )
+            .into());
         }
         let k = *frame.intrinsics();
         let (w, h) = (frame.width() as usize, frame.height() as usize);
@@ -465,9 +465,9 @@ impl TopDownView {
         c: &GraspCandidate,
         real: &CameraIntrinsics,
     ) -> Result<(GraspCandidate, TopDownGrasp)> {
-        real.validate()?;
+        real.validate().map_err(Error::InvalidIntrinsics)?;
         if !c.angle_rad.is_finite() || !c.opening_m.is_finite() {
-            return Err(Error::InvalidParameter("non-finite grasp candidate".into()));
+            return Err(ParamError::new("c", "non-finite grasp candidate").into());
         }
         let p = self.point_to_camera(c.center, c.depth_m)?;
         let (s, co) = c.angle_rad.sin_cos();
@@ -525,7 +525,7 @@ impl TopDownView {
     ///
     /// Errors: as [`TopDownView::map_grasp`].
     pub fn map_push(&self, p: &PushPlan, real: &CameraIntrinsics) -> Result<PushPlan> {
-        real.validate()?;
+        real.validate().map_err(Error::InvalidIntrinsics)?;
         let s = self.to_camera * p.start_camera_m;
         let e = self.to_camera * p.end_camera_m;
         // The pixels without a camera point: on the support (virtual depth = distance).

@@ -1,6 +1,6 @@
 //! Result types shared by the components: grasp candidates, push plans, decisions, outcomes.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ParamError, Result};
 use crate::geometry::Pixel;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -75,16 +75,14 @@ impl GraspCandidate {
         depth_m: f64,
     ) -> Result<Self> {
         if !angle_rad.is_finite() {
-            return Err(Error::InvalidParameter(format!(
-                "grasp angle {angle_rad} must be finite"
-            )));
+            return Err(ParamError::new(
+                "angle_rad",
+                format!("grasp angle {angle_rad} must be finite"),
+            )
+            .into());
         }
-        for (name, v) in [("opening", opening_m), ("finger width", finger_width_m)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::InvalidParameter(format!(
-                    "grasp {name} {v} m must be finite and non-negative"
-                )));
-            }
+        for (name, v) in [("opening_m", opening_m), ("finger_width_m", finger_width_m)] {
+            ParamError::check_non_negative(name, v)?;
         }
         let point_camera_m = intrinsics.deproject(center.u, center.v, depth_m)?;
         Ok(GraspCandidate {

@@ -200,7 +200,10 @@ fn one_depth_scale_rule_for_npy_and_png() {
     write_scene(&d, CAMERA);
     for bad in [0.0, f64::NAN, -1.0, f64::INFINITY] {
         let e = RgbdFrame::load_dir_with_depth_scale(&d, Some(bad)).unwrap_err();
-        assert!(matches!(e, Error::InvalidParameter(_)), "{bad}: {e}");
+        assert!(
+            matches!(&e, Error::InvalidParameter(p) if p.name == "depth_scale"),
+            "{bad}: {e}"
+        );
     }
     // Contradicting fields are an error.
     let e = DepthUnits::from_json_str(r#"{"depth_units": "m", "depth_scale": 0.001}"#, "c.json")
@@ -221,4 +224,26 @@ fn one_depth_scale_rule_for_npy_and_png() {
     let f = RgbdFrame::load_dir_with_depth_scale(&d, Some(0.001)).unwrap();
     assert!((f.depth().at(2, 2) - 0.5).abs() < 1e-6);
     std::fs::remove_dir_all(&d).ok();
+}
+
+/// A bad parameter is a typed error naming the field, and the camera's intrinsics keep their own
+/// variant.
+#[test]
+fn parameter_errors_name_the_field() {
+    let p = dispick_core::WorkspaceDetectParams {
+        wall_margin_m: -0.1,
+        ..Default::default()
+    };
+    let e = p.validate().unwrap_err();
+    assert_eq!(e.name, "wall_margin_m");
+    assert!(
+        e.to_string()
+            .starts_with("invalid parameter `wall_margin_m`: "),
+        "{e}"
+    );
+    let e = dispick_core::CameraIntrinsics::new(-1.0, 600.0, 320.0, 240.0, 640, 480).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidIntrinsics(p) if p.name == "fx"),
+        "{e}"
+    );
 }

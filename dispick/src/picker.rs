@@ -296,12 +296,12 @@ impl PickerBuilder {
 
     /// The picker; errors when a parameter is invalid.
     pub fn build(self) -> Result<Picker> {
-        self.params.validate()?;
+        self.params.validate().map_err(|e| e.within("policy"))?;
         if let Some(p) = &self.auto_workspace {
-            p.validate()?;
+            p.validate().map_err(|e| e.within("auto_workspace"))?;
         }
         if let Some(p) = &self.topdown {
-            p.validate()?;
+            p.validate().map_err(|e| e.within("topdown_view"))?;
         }
         let clutter = match self.clutter {
             Some(c) => c,
@@ -387,7 +387,7 @@ impl Picker {
     pub fn variant(v: Variant, seed: u64) -> Result<Picker> {
         crate::config::PickerConfig::preset(v)
             .build(seed)
-            .map_err(Error::InvalidParameter)
+            .map_err(|e| Error::from(dispick_core::ParamError::new("variant", e)))
     }
 
     /// The decision-rule parameters.

@@ -107,31 +107,39 @@ impl PolicyParams {
         }
     }
 
-    /// Checks the fields: `Error::InvalidParameter` naming the field, like every other
-    /// parameter struct of the workspace.
-    pub fn validate(&self) -> dispick_core::Result<()> {
-        let bad = |m: &str| Err(dispick_core::Error::InvalidParameter(m.into()));
-        if !self.t_global.is_finite() || !self.t_local.is_finite() {
-            return bad("clutter thresholds must be finite");
+    /// Checks the fields; the error names the field, like every other parameter struct of
+    /// the workspace.
+    pub fn validate(&self) -> Result<(), dispick_core::ParamError> {
+        use dispick_core::ParamError;
+        for (name, t) in [("t_global", self.t_global), ("t_local", self.t_local)] {
+            if !t.is_finite() {
+                return Err(ParamError::new(name, format!("must be finite, got {t}")));
+            }
         }
-        if self.top_n == 0 {
-            return bad("top_n must be at least 1");
+        for (name, n) in [
+            ("top_n", self.top_n),
+            ("max_consecutive_failures", self.max_consecutive_failures),
+        ] {
+            if n == 0 {
+                return Err(ParamError::new(name, "must be at least 1, got 0"));
+            }
         }
-        if self.max_consecutive_failures == 0 {
-            return bad("max_consecutive_failures must be at least 1");
-        }
-        if !(self.repeat_radius_m.is_finite() && self.repeat_radius_m >= 0.0) {
-            return bad("repeat_radius_m must be finite and non-negative");
-        }
+        ParamError::check_non_negative("repeat_radius_m", self.repeat_radius_m)?;
         if let Some(a) = self.repeat_angle_deg
             && !(a.is_finite() && (0.0..=90.0).contains(&a))
         {
-            return bad("repeat_angle_deg must be in [0, 90] degrees");
+            return Err(ParamError::new(
+                "repeat_angle_deg",
+                format!("must be in [0, 90] degrees, got {a}"),
+            ));
         }
         if let Some(g) = self.clear_gdi
             && !(g.is_finite() && (0.0..=100.0).contains(&g))
         {
-            return bad("clear_gdi must be a percentage in [0, 100]");
+            return Err(ParamError::new(
+                "clear_gdi",
+                format!("must be a percentage in [0, 100], got {g}"),
+            ));
         }
         Ok(())
     }

@@ -10,7 +10,7 @@
 //! Given to a [`crate::Picker`] ([`crate::PickerBuilder::robot`]), an unreachable grasp makes the
 //! picker take the next candidate, with the reason in the trace.
 
-use dispick_core::{CameraIntrinsics, Error, GraspCandidate, PushPlan, Result};
+use dispick_core::{CameraIntrinsics, Error, GraspCandidate, ParamError, PushPlan, Result};
 use dispick_robot::{
     GraspPoseParams, Joints, MotionLimits, RobotError, TopDownPose, UrKinematics, UrModel,
     UrVariant, grasp_pose, linear_move, push_path,
@@ -36,23 +36,27 @@ pub type Matrix4x4 = [[f64; 4]; 4];
 /// `0 0 0 1`, every value finite and the rotation orthonormal with determinant +1 (within 1e-3).
 pub fn isometry_from_rows(m: &Matrix4x4) -> Result<Isometry3<f64>> {
     if m.iter().flatten().any(|x| !x.is_finite()) {
-        return Err(Error::InvalidParameter(
-            "transform has a non-finite entry".into(),
-        ));
+        return Err(ParamError::new("m", "transform has a non-finite entry").into());
     }
     let last = m[3];
     if (last[0].abs() + last[1].abs() + last[2].abs() + (last[3] - 1.0).abs()) > 1e-9 {
-        return Err(Error::InvalidParameter(format!(
-            "the last row of a rigid transform must be 0 0 0 1, got {last:?}"
-        )));
+        return Err(ParamError::new(
+            "m",
+            format!("the last row of a rigid transform must be 0 0 0 1, got {last:?}"),
+        )
+        .into());
     }
     let r = Matrix3::from_fn(|i, j| m[i][j]);
     let err = (r.transpose() * r - Matrix3::identity()).abs().max();
     if err > 1e-3 || (r.determinant() - 1.0).abs() > 1e-3 {
-        return Err(Error::InvalidParameter(format!(
-            "the rotation part is not a rotation (|RᵀR − I| = {err:.2e}, det = {:.4})",
-            r.determinant()
-        )));
+        return Err(ParamError::new(
+            "m",
+            format!(
+                "the rotation part is not a rotation (|RᵀR − I| = {err:.2e}, det = {:.4})",
+                r.determinant()
+            ),
+        )
+        .into());
     }
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
     Ok(Isometry3::from_parts(
@@ -71,31 +75,34 @@ impl CameraMount {
     /// Reads `{"camera_to_base": 4×4}` or `{"camera_to_flange": 4×4}` (row-major, metres).
     pub fn from_json(text: &str) -> Result<Self> {
         let v: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| Error::InvalidParameter(format!("hand-eye file is not JSON: {e}")))?;
+            .map_err(|e| ParamError::new("text", format!("hand-eye file is not JSON: {e}")))?;
         let read = |key: &str| -> Result<Option<Isometry3<f64>>> {
             match v.get(key) {
                 None => Ok(None),
                 Some(x) => {
-                    let m: Matrix4x4 = serde_json::from_value(x.clone()).map_err(|e| {
-                        Error::InvalidParameter(format!("`{key}` must be a 4×4 array: {e}"))
-                    })?;
-                    isometry_from_rows(&m)
-                        .map(Some)
-                        .map_err(|e| Error::InvalidParameter(format!("`{key}`: {e}")))
+                    let m: Matrix4x4 = serde_json::from_value(x.clone())
+                        .map_err(|e| ParamError::new(key, format!("must be a 4×4 array: {e}")))?;
+                    isometry_from_rows(&m).map(Some).map_err(|e| match e {
+                        Error::InvalidParameter(p) => ParamError::new(key, p.reason).into(),
+                        other => other,
+                    })
                 }
             }
         };
         match (read("camera_to_base")?, read("camera_to_flange")?) {
             (Some(b), None) => Ok(CameraMount::ToBase(b)),
             (None, Some(f)) => Ok(CameraMount::ToFlange(f)),
-            (Some(_), Some(_)) => Err(Error::InvalidParameter(
+            (Some(_), Some(_)) => Err(ParamError::new(
+                "camera_to_flange",
                 "give either `camera_to_base` (eye-to-hand) or `camera_to_flange` (eye-in-hand), \
-                 not both"
-                    .into(),
-            )),
-            (None, None) => Err(Error::InvalidParameter(
-                "the hand-eye file needs `camera_to_base` or `camera_to_flange`".into(),
-            )),
+                 not both",
+            )
+            .into()),
+            (None, None) => Err(ParamError::new(
+                "camera_to_base",
+                "the hand-eye file needs `camera_to_base` or `camera_to_flange`",
+            )
+            .into()),
         }
     }
 }
@@ -198,14 +205,18 @@ impl RobotCell {
         joints: Joints,
     ) -> Result<Self> {
         if joints.iter().any(|q| !q.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "current joints must be finite, got {joints:?}"
-            )));
+            return Err(ParamError::new(
+                "joints",
+                format!("current joints must be finite, got {joints:?}"),
+            )
+            .into());
         }
         if !tcp_in_flange_m.is_finite() || tcp_in_flange_m < 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "TCP offset {tcp_in_flange_m} m must be finite and non-negative"
-            )));
+            return Err(ParamError::new(
+                "tcp_in_flange_m",
+                format!("TCP offset {tcp_in_flange_m} m must be finite and non-negative"),
+            )
+            .into());
         }
         let limits = MotionLimits::for_model(&model);
         let kin = UrKinematics::new(model)?.with_tcp(Isometry3::translation(

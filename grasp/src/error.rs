@@ -24,7 +24,7 @@ pub enum GraspError {
 impl From<GraspError> for dispick_core::Error {
     fn from(e: GraspError) -> Self {
         match e {
-            GraspError::InvalidParameter(s) => dispick_core::Error::InvalidParameter(s),
+            e @ GraspError::InvalidParameter(_) => dispick_core::Error::component(e),
             GraspError::MissingDepth(s) => dispick_core::Error::MissingDepth(s),
             GraspError::Core(e) => e,
             e @ GraspError::Clustering(_) => dispick_core::Error::component(e),

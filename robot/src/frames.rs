@@ -178,7 +178,9 @@ pub fn grasp_pose(
     params: &GraspPoseParams,
 ) -> Result<TopDownPose> {
     params.validate()?;
-    intrinsics.validate()?;
+    intrinsics
+        .validate()
+        .map_err(dispick_core::Error::InvalidIntrinsics)?;
     if !candidate.angle_rad.is_finite() {
         return Err(RobotError::InvalidInput(format!(
             "grasp angle must be finite, got {}",

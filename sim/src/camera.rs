@@ -156,7 +156,9 @@ impl Camera {
 
     /// Check the camera.
     pub fn validate(&self) -> Result<()> {
-        self.intrinsics.validate().map_err(SimError::Core)?;
+        self.intrinsics
+            .validate()
+            .map_err(|e| SimError::Core(dispick_core::Error::InvalidIntrinsics(e)))?;
         let t = self.pose.translation.vector;
         if !(t.iter().all(|v| v.is_finite())
             && self.pose.rotation.coords.iter().all(|v| v.is_finite()))
