@@ -1,41 +1,33 @@
 //! The error type of dispick-clutter.
 
+use dispick_core::ParamError;
+
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, ClutterError>;
 
 /// What can go wrong when computing a clutter map.
+///
+/// An image that is empty or too small for the parameters is the core's
+/// [`dispick_core::Error::EmptyImage`] or [`dispick_core::Error::ImageTooSmall`] (49 px a side
+/// with the default parameters), inside [`ClutterError::Core`].
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ClutterError {
-    /// A side is shorter than the reference accepts (49 px with the default parameters).
-    #[error("image too small: {width}x{height}, each side must be at least {min} px")]
-    ImageTooSmall {
-        /// Width, pixels.
-        width: u32,
-        /// Height, pixels.
-        height: u32,
-        /// Smallest accepted side, pixels.
-        min: u32,
-    },
-    /// An image with zero pixels.
-    #[error("empty image (zero width or height)")]
-    EmptyImage,
-    /// A parameter outside its valid range.
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
-    /// An error raised by dispick-core (building the [`dispick_core::ClutterMap`]).
+    /// A parameter outside its valid range ([`crate::FcParams::validate`]); names the field.
+    #[error(transparent)]
+    InvalidParameter(#[from] ParamError),
+    /// An error of dispick-core: an empty or too small image, an RGB buffer whose length does
+    /// not match its size, or building the [`dispick_core::ClutterMap`].
     #[error(transparent)]
     Core(#[from] dispick_core::Error),
 }
 
 impl From<ClutterError> for dispick_core::Error {
+    /// Lossless: the parameter error stays typed ([`dispick_core::Error::InvalidParameter`]),
+    /// a core error is returned as it is.
     fn from(e: ClutterError) -> Self {
         match e {
-            ClutterError::ImageTooSmall { width, height, min } => {
-                dispick_core::Error::ImageTooSmall { width, height, min }
-            }
-            ClutterError::EmptyImage => dispick_core::Error::EmptyImage,
-            e @ ClutterError::InvalidParameter(_) => dispick_core::Error::component(e),
+            ClutterError::InvalidParameter(p) => dispick_core::Error::InvalidParameter(p),
             ClutterError::Core(e) => e,
         }
     }

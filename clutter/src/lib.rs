@@ -203,11 +203,11 @@ impl FeatureCongestion {
     /// Checks the image size: non-empty and each side at least [`FcParams::min_side`].
     pub fn check_size(&self, width: u32, height: u32) -> Result<()> {
         if width == 0 || height == 0 {
-            return Err(ClutterError::EmptyImage);
+            return Err(dispick_core::Error::EmptyImage.into());
         }
         let min = self.params.min_side();
         if width < min || height < min {
-            return Err(ClutterError::ImageTooSmall { width, height, min });
+            return Err(dispick_core::Error::ImageTooSmall { width, height, min }.into());
         }
         Ok(())
     }
@@ -229,10 +229,11 @@ impl FeatureCongestion {
         self.check_size(width, height)?;
         let (w, h) = (width as usize, height as usize);
         if rgb.len() != 3 * w * h {
-            return Err(ClutterError::InvalidParameter(format!(
+            return Err(dispick_core::Error::SizeMismatch(format!(
                 "{} bytes for a {width}x{height} RGB image",
                 rgb.len()
-            )));
+            ))
+            .into());
         }
         pipeline::compute(
             self.arch,

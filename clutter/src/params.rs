@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ClutterError, Result};
+use dispick_core::ParamError;
 
 /// Parameters of [`crate::FeatureCongestion`]; the defaults are those of the reference
 /// (`Vlc(numlevels=3, contrast_filt_sigma=1, contrast_pool_sigma=3, color_pool_sigma=3)`,
@@ -35,13 +35,14 @@ impl Default for FcParams {
 }
 
 impl FcParams {
-    /// Checks every field; called by [`crate::FeatureCongestion::new`].
-    pub fn validate(&self) -> Result<()> {
+    /// Checks every field; called by [`crate::FeatureCongestion::new`]. The error names the
+    /// field.
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if !(1..=6).contains(&self.numlevels) {
-            return Err(ClutterError::InvalidParameter(format!(
-                "numlevels = {} (must be 1..=6)",
-                self.numlevels
-            )));
+            return Err(ParamError::new(
+                "numlevels",
+                format!("must be 1..=6, got {}", self.numlevels),
+            ));
         }
         for (name, v) in [
             ("contrast_filt_sigma", self.contrast_filt_sigma),
@@ -49,17 +50,13 @@ impl FcParams {
             ("color_pool_sigma", self.color_pool_sigma),
         ] {
             if !v.is_finite() || v <= 0.0 || v > 50.0 {
-                return Err(ClutterError::InvalidParameter(format!(
-                    "{name} = {v} (must be in (0, 50] px)"
-                )));
+                return Err(ParamError::new(
+                    name,
+                    format!("must be in (0, 50] px, got {v}"),
+                ));
             }
         }
-        if !self.p.is_finite() || self.p <= 0.0 {
-            return Err(ClutterError::InvalidParameter(format!(
-                "p = {} (must be finite and > 0)",
-                self.p
-            )));
-        }
+        ParamError::check_positive("p", self.p)?;
         Ok(())
     }
 

@@ -5,7 +5,7 @@ mod common;
 use dispick_clutter::{
     ClutterError, FcParams, FcWorkspace, FeatureCongestion, SimdLevel, UNIFORM_FC,
 };
-use dispick_core::{ClutterModel, Pixel, RgbImage};
+use dispick_core::{ClutterModel, Error, Pixel, RgbImage};
 use proptest::prelude::*;
 
 fn model() -> FeatureCongestion {
@@ -42,7 +42,7 @@ fn sides_below_49_pixels_are_typed_errors() {
     for (w, h) in [(48u32, 48u32), (48, 100), (100, 48), (10, 10)] {
         let img = RgbImage::new(w, h);
         match fc.clutter_map(&img) {
-            Err(ClutterError::ImageTooSmall { width, height, min }) => {
+            Err(ClutterError::Core(Error::ImageTooSmall { width, height, min })) => {
                 assert_eq!((width, height, min), (w, h, 49));
             }
             other => panic!("{w}x{h}: {other:?}"),
@@ -57,49 +57,63 @@ fn empty_and_malformed_input_are_errors() {
     let fc = model();
     assert!(matches!(
         fc.clutter_map(&RgbImage::new(0, 0)),
-        Err(ClutterError::EmptyImage)
+        Err(ClutterError::Core(Error::EmptyImage))
     ));
     assert!(matches!(
         fc.clutter_map(&RgbImage::new(0, 64)),
-        Err(ClutterError::EmptyImage)
+        Err(ClutterError::Core(Error::EmptyImage))
     ));
     let mut ws = FcWorkspace::new();
     assert!(matches!(
         fc.compute_raw(&[0u8; 10], 64, 64, &mut ws),
-        Err(ClutterError::InvalidParameter(_))
+        Err(ClutterError::Core(Error::SizeMismatch(_)))
     ));
-    // Through the core trait the error becomes the matching core variant.
+    // Through the core trait the error is the core variant itself.
     let e = ClutterModel::clutter_map(&fc, &RgbImage::new(20, 64)).unwrap_err();
-    assert!(matches!(
-        e,
-        dispick_core::Error::ImageTooSmall { min: 49, .. }
-    ));
+    assert!(matches!(e, Error::ImageTooSmall { min: 49, .. }));
 }
 
 #[test]
 fn invalid_parameters_are_rejected() {
-    for p in [
-        FcParams {
-            numlevels: 0,
-            ..FcParams::default()
-        },
-        FcParams {
-            color_pool_sigma: f64::NAN,
-            ..FcParams::default()
-        },
-        FcParams {
-            contrast_pool_sigma: -1.0,
-            ..FcParams::default()
-        },
-        FcParams {
-            p: 0.0,
-            ..FcParams::default()
-        },
+    for (field, p) in [
+        (
+            "numlevels",
+            FcParams {
+                numlevels: 0,
+                ..FcParams::default()
+            },
+        ),
+        (
+            "color_pool_sigma",
+            FcParams {
+                color_pool_sigma: f64::NAN,
+                ..FcParams::default()
+            },
+        ),
+        (
+            "contrast_pool_sigma",
+            FcParams {
+                contrast_pool_sigma: -1.0,
+                ..FcParams::default()
+            },
+        ),
+        (
+            "p",
+            FcParams {
+                p: 0.0,
+                ..FcParams::default()
+            },
+        ),
     ] {
-        assert!(matches!(
-            FeatureCongestion::new(p),
-            Err(ClutterError::InvalidParameter(_))
-        ));
+        let e = FeatureCongestion::new(p).unwrap_err();
+        assert!(
+            matches!(&e, ClutterError::InvalidParameter(p) if p.name == field),
+            "{field}: {e}"
+        );
+        assert!(e.to_string().contains(&format!("`{field}`")), "{e}");
+        // Through the core envelope the parameter error stays typed.
+        let core: Error = e.into();
+        assert!(matches!(&core, Error::InvalidParameter(p) if p.name == field));
     }
     // A deeper pyramid needs a bigger image.
     let p = FcParams {
@@ -211,9 +225,9 @@ proptest! {
     fn tiny_or_empty_images_never_panic(w in 0u32..60, h in 0u32..60) {
         let r = model().clutter_map(&RgbImage::new(w, h));
         if w == 0 || h == 0 {
-            prop_assert!(matches!(r, Err(ClutterError::EmptyImage)));
+            prop_assert!(matches!(r, Err(ClutterError::Core(Error::EmptyImage))));
         } else if w < 49 || h < 49 {
-            let is_too_small = matches!(r, Err(ClutterError::ImageTooSmall { .. }));
+            let is_too_small = matches!(r, Err(ClutterError::Core(Error::ImageTooSmall { .. })));
             prop_assert!(is_too_small);
         } else {
             prop_assert!(r.is_ok());
@@ -242,7 +256,7 @@ fn every_pyramid_depth_works_at_its_minimum_size() {
         let small = RgbImage::new(m - 1, m + 3);
         assert!(matches!(
             fc.clutter_map(&small),
-            Err(ClutterError::ImageTooSmall { .. })
+            Err(ClutterError::Core(Error::ImageTooSmall { .. }))
         ));
     }
 }

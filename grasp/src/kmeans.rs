@@ -1,7 +1,7 @@
 //! Seeded k-means on 2-D pixel positions: a native k-means++/Lloyd hot path and the
 //! `linfa-clustering` backend it is checked against.
 
-use crate::error::{GraspError, Result};
+use crate::error::Result;
 use crate::params::KMeansBackend;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -77,9 +77,9 @@ pub fn kmeans_into(
         .iter()
         .any(|p| !(p[0].is_finite() && p[1].is_finite()))
     {
-        return Err(GraspError::InvalidParameter(
-            "k-means points must be finite".into(),
-        ));
+        return Err(
+            dispick_core::ParamError::new("points", "k-means points must be finite").into(),
+        );
     }
     let k = opts.k.clamp(1, points.len());
     let opts = KMeansOptions {

@@ -1,6 +1,6 @@
 //! Parameters of the GDI planner: gripper geometry, clearance thresholds, sampling, k, angles.
 
-use crate::error::{GraspError, Result};
+use dispick_core::ParamError;
 use serde::{Deserialize, Serialize};
 
 /// Parallel-jaw gripper geometry, metres. The planner converts it to pixels with the intrinsics at
@@ -265,7 +265,8 @@ impl Default for FittedScreen {
 }
 
 impl FittedScreen {
-    fn validate(&self) -> Result<()> {
+    /// Checks every field; names are those seen from [`GdiParams`] (`screen.clearance_m`).
+    fn validate(&self) -> std::result::Result<(), ParamError> {
         for (n, v) in [
             ("screen.grasp_depth_m", self.grasp_depth_m),
             ("screen.table_clearance_m", self.table_clearance_m),
@@ -282,49 +283,48 @@ impl FittedScreen {
             ("screen.min_grasp_depth_m", self.min_grasp_depth_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
-                return Err(GraspError::InvalidParameter(format!(
-                    "{n} = {v} must be finite and in [0, 0.5] m"
-                )));
+                return Err(ParamError::new(
+                    n,
+                    format!("must be finite and in [0, 0.5] m, got {v}"),
+                ));
             }
         }
         if self.refine_angles > 360 {
-            return Err(GraspError::InvalidParameter(format!(
-                "screen.refine_angles = {} must be at most 360",
-                self.refine_angles
-            )));
+            return Err(ParamError::new(
+                "screen.refine_angles",
+                format!("must be at most 360, got {}", self.refine_angles),
+            ));
         }
-        if !(self.min_wall_slope.is_finite() && (0.0..=100.0).contains(&self.min_wall_slope)) {
-            return Err(GraspError::InvalidParameter(format!(
-                "screen.min_wall_slope = {} must be finite and in [0, 100]",
-                self.min_wall_slope
-            )));
-        }
-        if self.max_grasp_depth_m < self.grasp_depth_m {
-            return Err(GraspError::InvalidParameter(format!(
-                "screen.max_grasp_depth_m = {} must be at least screen.grasp_depth_m = {}",
-                self.max_grasp_depth_m, self.grasp_depth_m
-            )));
-        }
-        if !(self.deepen_below_slope.is_finite()
-            && (0.0..=100.0).contains(&self.deepen_below_slope))
-        {
-            return Err(GraspError::InvalidParameter(format!(
-                "screen.deepen_below_slope = {} must be finite and in [0, 100]",
-                self.deepen_below_slope
-            )));
-        }
-        for (n, v) in [("screen.max_split_frac", self.max_split_frac)] {
-            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-                return Err(GraspError::InvalidParameter(format!(
-                    "{n} = {v} must be a fraction in [0, 1]"
-                )));
+        for (n, v) in [
+            ("screen.min_wall_slope", self.min_wall_slope),
+            ("screen.deepen_below_slope", self.deepen_below_slope),
+        ] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(ParamError::new(
+                    n,
+                    format!("must be finite and in [0, 100], got {v}"),
+                ));
             }
         }
-        if !(self.max_palm_hit.is_finite() && (0.0..=1.0).contains(&self.max_palm_hit)) {
-            return Err(GraspError::InvalidParameter(format!(
-                "screen.max_palm_hit = {} must be a fraction in [0, 1]",
-                self.max_palm_hit
-            )));
+        if self.max_grasp_depth_m < self.grasp_depth_m {
+            return Err(ParamError::new(
+                "screen.max_grasp_depth_m",
+                format!(
+                    "must be at least screen.grasp_depth_m = {}, got {}",
+                    self.grasp_depth_m, self.max_grasp_depth_m
+                ),
+            ));
+        }
+        for (n, v) in [
+            ("screen.max_split_frac", self.max_split_frac),
+            ("screen.max_palm_hit", self.max_palm_hit),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(ParamError::new(
+                    n,
+                    format!("must be a fraction in [0, 1], got {v}"),
+                ));
+            }
         }
         Ok(())
     }
@@ -430,18 +430,11 @@ impl GdiParams {
         }
     }
 
-    /// Checks every field; the planner calls it once on construction.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(GraspError::InvalidParameter(m));
-        let pos = |name: &str, x: f64| -> Result<()> {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(GraspError::InvalidParameter(format!(
-                    "{name} = {x} must be finite and positive"
-                )))
-            }
-        };
+    /// Checks every field; the planner calls it once on construction. The error names the
+    /// field (`gripper.max_opening_m`, `screen.clearance_m`, `lct`, ...).
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        let bad = |name: &str, reason: String| Err(ParamError::new(name, reason));
+        let pos = ParamError::check_positive;
         let g = &self.gripper;
         pos("gripper.max_opening_m", g.max_opening_m)?;
         pos("gripper.finger_width_m", g.finger_width_m)?;
@@ -450,67 +443,87 @@ impl GdiParams {
         if let Screen::Fitted(f) = &self.screen {
             f.validate()?;
             if self.refinement != Refinement::None {
-                return bad("the free-space refinement applies to the paper's screen only".into());
+                return bad(
+                    "refinement",
+                    "the free-space refinement applies to the paper's screen only".into(),
+                );
             }
         }
         if g.max_opening_m > 2.0 {
-            return bad(format!(
-                "gripper opening {} m is not a parallel-jaw gripper",
-                g.max_opening_m
-            ));
+            return bad(
+                "gripper.max_opening_m",
+                format!("{} m is not a parallel-jaw gripper", g.max_opening_m),
+            );
         }
         let lct_ok = match self.lct {
             Lct::Pixels(p) => p.is_finite() && p >= 0.0,
             Lct::Metres(m) => m.is_finite() && m >= 0.0 && m < 0.5 * g.max_opening_m,
         };
         if !lct_ok {
-            return bad(format!(
-                "LCT {:?} must be finite, non-negative and (in metres) below half the opening",
-                self.lct
-            ));
+            return bad(
+                "lct",
+                format!(
+                    "must be finite, non-negative and (in metres) below half the opening, got {:?}",
+                    self.lct
+                ),
+            );
         }
-        if !self.hct_m.is_finite() || self.hct_m < 0.0 {
-            return bad(format!("HCT {} m must be finite and >= 0", self.hct_m));
-        }
+        ParamError::check_non_negative("hct_m", self.hct_m)?;
         pos("gdi_plus_half_width_m", self.gdi_plus_half_width_m)?;
         if !self.gdi_plus_cut.is_finite() || !(0.0..=100.0).contains(&self.gdi_plus_cut) {
-            return bad(format!(
-                "GDI+ cut {} must be a percentage in [0, 100]",
-                self.gdi_plus_cut
-            ));
+            return bad(
+                "gdi_plus_cut",
+                format!(
+                    "must be a percentage in [0, 100], got {}",
+                    self.gdi_plus_cut
+                ),
+            );
         }
         if !self.sample_fraction.is_finite()
             || self.sample_fraction <= 0.0
             || self.sample_fraction > 1.0
         {
-            return bad(format!(
-                "sample fraction {} must be in (0, 1]",
-                self.sample_fraction
-            ));
+            return bad(
+                "sample_fraction",
+                format!("must be in (0, 1], got {}", self.sample_fraction),
+            );
         }
         if self.min_samples == 0 || self.max_samples < self.min_samples {
-            return bad(format!(
-                "samples: need 1 <= min_samples ({}) <= max_samples ({})",
-                self.min_samples, self.max_samples
-            ));
+            return bad(
+                if self.min_samples == 0 {
+                    "min_samples"
+                } else {
+                    "max_samples"
+                },
+                format!(
+                    "need 1 <= min_samples ({}) <= max_samples ({})",
+                    self.min_samples, self.max_samples
+                ),
+            );
         }
         if let KPolicy::Fixed(0) = self.k_policy {
-            return bad("fixed k must be at least 1".into());
+            return bad("k_policy", "fixed k must be at least 1".into());
         }
-        if self.k_max == 0 || self.kmeans_restarts == 0 || self.kmeans_max_iterations == 0 {
-            return bad("k_max, k-means restarts and iterations must be at least 1".into());
+        for (n, v) in [
+            ("k_max", self.k_max),
+            ("kmeans_restarts", self.kmeans_restarts),
+            ("kmeans_max_iterations", self.kmeans_max_iterations),
+        ] {
+            if v == 0 {
+                return bad(n, "must be at least 1, got 0".into());
+            }
         }
-        if !self.kmeans_tolerance_px.is_finite() || self.kmeans_tolerance_px < 0.0 {
-            return bad(format!(
-                "k-means tolerance {} px must be finite and >= 0",
-                self.kmeans_tolerance_px
-            ));
-        }
+        ParamError::check_non_negative("kmeans_tolerance_px", self.kmeans_tolerance_px)?;
         if let Refinement::FreeSpace { min_free_zone_m } = self.refinement {
             pos("refinement.min_free_zone_m", min_free_zone_m)?;
         }
-        if self.center_depth_radius > 8 || self.free_median_radius > 8 {
-            return bad("centre-depth and median radii must be at most 8 px".into());
+        for (n, r) in [
+            ("center_depth_radius", self.center_depth_radius),
+            ("free_median_radius", self.free_median_radius),
+        ] {
+            if r > 8 {
+                return bad(n, format!("must be at most 8 px, got {r}"));
+            }
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! The GDI planner: object mask, samples, k-means, candidate rectangles, scoring, ranking.
 
-use crate::error::{GraspError, Result};
+use crate::error::Result;
 use crate::gdi::{
     FittedGeometry, RectGeometry, RectScore, RectScratch, centre_depth, score_fitted, score_rect,
 };
@@ -165,7 +165,7 @@ impl GdiPlanner {
     ) -> Result<(Vec<GraspCandidate>, GdiDiagnostics)> {
         let mut scratch = PlanScratch::default();
         let (c, d) = self.run(frame, ctx, &mut scratch, true)?;
-        let d = d.ok_or_else(|| GraspError::InvalidParameter("diagnostics not built".into()))?;
+        let d = d.ok_or_else(|| dispick_core::ParamError::new("diagnostics", "not built"))?;
         Ok((c, d))
     }
 
@@ -179,9 +179,11 @@ impl GdiPlanner {
     ) -> Result<Option<RectangleScore>> {
         check_depth(frame)?;
         if !center.is_finite() || !angle_rad.is_finite() {
-            return Err(GraspError::InvalidParameter(
-                "rectangle centre and angle must be finite".into(),
-            ));
+            return Err(dispick_core::ParamError::new(
+                "center, angle_rad",
+                "rectangle centre and angle must be finite",
+            )
+            .into());
         }
         let support = frame.support()?;
         let mut vals = Vec::new();
@@ -236,15 +238,17 @@ impl GdiPlanner {
             .into_iter()
             .find(|z| z.is_finite() && *z > 0.0)
             .ok_or_else(|| {
-                GraspError::MissingDepth("no support depth for the pixel scale".into())
+                dispick_core::Error::MissingDepth("no support depth for the pixel scale".into())
             })?;
         let px = |m: f64| m * k.mean_focal() / zs;
         let opening_px = px(p.gripper.max_opening_m);
         let width_px = px(p.gripper.finger_width_m);
         if !(3.0..=4096.0).contains(&opening_px) {
-            return Err(GraspError::InvalidParameter(format!(
-                "the gripper opening projects to {opening_px:.1} px at {zs:.3} m: outside 3..4096 px"
-            )));
+            return Err(dispick_core::ParamError::new(
+                "gripper.max_opening_m",
+                format!("projects to {opening_px:.1} px at {zs:.3} m: outside 3..4096 px"),
+            )
+            .into());
         }
         let lct_px = match p.lct {
             Lct::Pixels(x) => x,
@@ -763,9 +767,10 @@ impl GdiPlanner {
 /// An all-missing depth image is an error, not an empty scene.
 fn check_depth(frame: &RgbdFrame) -> Result<()> {
     if frame.depth().data().iter().all(|d| d.is_nan()) {
-        return Err(GraspError::MissingDepth(
+        return Err(dispick_core::Error::MissingDepth(
             "every depth pixel of the frame is missing".into(),
-        ));
+        )
+        .into());
     }
     Ok(())
 }
@@ -812,9 +817,13 @@ impl GraspPlanner for GdiPlanner {
 /// real workspace when it is known.
 pub fn support_footprint(frame: &RgbdFrame, band_m: f32, quantile: f64) -> Result<Workspace> {
     if !(band_m.is_finite() && band_m > 0.0 && (0.0..0.5).contains(&quantile)) {
-        return Err(GraspError::InvalidParameter(format!(
-            "support band {band_m} m must be positive and the quantile {quantile} in [0, 0.5)"
-        )));
+        return Err(dispick_core::ParamError::new(
+            "band_m, quantile",
+            format!(
+                "support band {band_m} m must be positive and the quantile {quantile} in [0, 0.5)"
+            ),
+        )
+        .into());
     }
     check_depth(frame)?;
     let support = frame.support()?;
@@ -832,9 +841,9 @@ pub fn support_footprint(frame: &RgbdFrame, band_m: f32, quantile: f64) -> Resul
         }
     }
     if us.is_empty() {
-        return Err(GraspError::MissingDepth(
-            "no pixel lies on the support".into(),
-        ));
+        return Err(
+            dispick_core::Error::MissingDepth("no pixel lies on the support".into()).into(),
+        );
     }
     let q = |x: &mut Vec<u32>| {
         x.sort_unstable();

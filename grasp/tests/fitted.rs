@@ -524,3 +524,38 @@ fn a_single_object_keeps_the_default_depth() {
     let c = plan(&fitted(), &f);
     assert!(c[0].grasp_depth_m.is_none_or(|d| d >= 0.03), "{:?}", c[0]);
 }
+
+/// A bad parameter is `GraspError::InvalidParameter` naming the field (dotted inside the
+/// screen), and stays typed through the core envelope.
+#[test]
+fn parameter_errors_name_the_field() {
+    use dispick_grasp::GraspError;
+    for (field, p) in [
+        (
+            "screen.max_palm_hit",
+            GdiParams {
+                screen: Screen::Fitted(FittedScreen {
+                    max_palm_hit: 2.0,
+                    ..Default::default()
+                }),
+                ..GdiParams::default()
+            },
+        ),
+        (
+            "hct_m",
+            GdiParams {
+                hct_m: f64::NAN,
+                ..GdiParams::default()
+            },
+        ),
+    ] {
+        let e = GdiPlanner::new(p).expect_err("rejected");
+        assert!(
+            matches!(&e, GraspError::InvalidParameter(p) if p.name == field),
+            "{field}: {e}"
+        );
+        assert!(e.to_string().contains(&format!("`{field}`")), "{e}");
+        let core: dispick_core::Error = e.into();
+        assert!(matches!(&core, dispick_core::Error::InvalidParameter(p) if p.name == field));
+    }
+}
