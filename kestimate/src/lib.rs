@@ -50,9 +50,13 @@ pub enum KEstimateError {
     /// (constant A or Gcs, collinear columns).
     #[error("cannot fit: {0}")]
     Degenerate(String),
-    /// A sample or coefficient that is not finite, or an invalid k_max.
+    /// A sample that is not finite.
     #[error("invalid input: {0}")]
     InvalidInput(String),
+    /// A coefficient that is not finite, or `k_max` = 0 ([`KModel::validate`]); names the
+    /// field.
+    #[error(transparent)]
+    InvalidParameter(#[from] dispick_core::ParamError),
     /// A model file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -73,13 +77,23 @@ pub enum KEstimateError {
 }
 
 impl From<KEstimateError> for dispick_core::Error {
+    /// The parameter error stays typed ([`dispick_core::Error::InvalidParameter`]); the others
+    /// are boxed as a component error.
     fn from(e: KEstimateError) -> Self {
-        dispick_core::Error::component(e)
+        match e {
+            KEstimateError::InvalidParameter(p) => dispick_core::Error::InvalidParameter(p),
+            other => dispick_core::Error::component(other),
+        }
     }
 }
 
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, KEstimateError>;
+
+/// The error of `k_max` = 0.
+fn k_max_error() -> dispick_core::ParamError {
+    dispick_core::ParamError::new("k_max", "must be at least 1, got 0")
+}
 
 /// One observed scene with its true object count.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -144,17 +158,18 @@ impl KModel {
         Ok(m)
     }
 
-    /// Checks the coefficients are finite and `k_max >= 1`.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.b0.is_finite() && self.b1.is_finite() && self.b2.is_finite()) {
-            return Err(KEstimateError::InvalidInput(format!(
-                "coefficients must be finite: {self:?}"
-            )));
+    /// Checks the coefficients are finite and `k_max >= 1`; the error names the field.
+    pub fn validate(&self) -> std::result::Result<(), dispick_core::ParamError> {
+        for (name, b) in [("b0", self.b0), ("b1", self.b1), ("b2", self.b2)] {
+            if !b.is_finite() {
+                return Err(dispick_core::ParamError::new(
+                    name,
+                    format!("coefficient must be finite, got {b}"),
+                ));
+            }
         }
         if self.k_max == 0 {
-            return Err(KEstimateError::InvalidInput(
-                "k_max must be at least 1".into(),
-            ));
+            return Err(k_max_error());
         }
         Ok(())
     }
@@ -177,9 +192,7 @@ impl KModel {
     /// whose (1, A, Gcs) columns are linearly independent.
     pub fn fit(samples: &[Sample], k_max: usize) -> Result<Fit> {
         if k_max == 0 {
-            return Err(KEstimateError::InvalidInput(
-                "k_max must be at least 1".into(),
-            ));
+            return Err(k_max_error().into());
         }
         let n = samples.len();
         if n < 3 {
@@ -408,7 +421,17 @@ mod tests {
             KModel::fit(&d, 10),
             Err(KEstimateError::InvalidInput(_))
         ));
-        assert!(KModel::fit(&[], 0).is_err());
+        assert!(matches!(
+            KModel::fit(&[], 0),
+            Err(KEstimateError::InvalidParameter(p)) if p.name == "k_max"
+        ));
+        let e = KModel::new(f64::NAN, 0.0, 0.0, 5).unwrap_err();
+        assert!(
+            matches!(&e, KEstimateError::InvalidParameter(p) if p.name == "b0"),
+            "{e}"
+        );
+        let core: dispick_core::Error = e.into();
+        assert!(matches!(core, dispick_core::Error::InvalidParameter(p) if p.name == "b0"));
     }
 
     #[test]

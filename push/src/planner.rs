@@ -9,9 +9,10 @@ use std::sync::Arc;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PushError {
-    /// A parameter is out of range.
-    #[error("invalid push parameter: {0}")]
-    InvalidParameter(String),
+    /// A parameter is out of range ([`PushParams::validate`],
+    /// [`crate::SingulateParams::validate`]); names the field.
+    #[error(transparent)]
+    InvalidParameter(#[from] dispick_core::ParamError),
     /// The workspace has no free pixel to push toward.
     #[error("no free space in the workspace to push toward")]
     NoFreeSpace,
@@ -38,8 +39,13 @@ pub enum PushError {
 }
 
 impl From<PushError> for Error {
+    /// The parameter error stays typed ([`Error::InvalidParameter`]); the planner's own failures
+    /// are boxed as a component error.
     fn from(e: PushError) -> Self {
-        Error::component(e)
+        match e {
+            PushError::InvalidParameter(p) => Error::InvalidParameter(p),
+            other => Error::component(other),
+        }
     }
 }
 
@@ -94,39 +100,31 @@ impl Default for PushParams {
 }
 
 impl PushParams {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<(), PushError> {
-        let pos = [
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), dispick_core::ParamError> {
+        use dispick_core::ParamError;
+        for (n, x) in [
             ("free_tolerance_m", self.free_tolerance_m),
             ("gap_depth_m", self.gap_depth_m),
             ("gap_min_run_m", self.gap_min_run_m),
             ("gap_search_m", self.gap_search_m),
             ("max_length_fraction", self.max_length_fraction),
             ("max_length_m", self.max_length_m),
-        ];
-        for (n, x) in pos {
-            if !x.is_finite() || x <= 0.0 {
-                return Err(PushError::InvalidParameter(format!(
-                    "{n} = {x} must be finite and positive"
-                )));
-            }
+        ] {
+            ParamError::check_positive(n, x)?;
         }
         for (n, x) in [
             ("end_margin_m", self.end_margin_m),
             ("push_height_m", self.push_height_m),
             ("finger_half_m", self.finger_half_m),
         ] {
-            if !x.is_finite() || x < 0.0 {
-                return Err(PushError::InvalidParameter(format!(
-                    "{n} = {x} must be finite and non-negative"
-                )));
-            }
+            ParamError::check_non_negative(n, x)?;
         }
         if !(self.gap_fraction > 0.0 && self.gap_fraction <= 1.0) {
-            return Err(PushError::InvalidParameter(format!(
-                "gap_fraction = {} must be in (0, 1]",
-                self.gap_fraction
-            )));
+            return Err(ParamError::new(
+                "gap_fraction",
+                format!("must be in (0, 1], got {}", self.gap_fraction),
+            ));
         }
         Ok(())
     }

@@ -59,8 +59,9 @@ impl Default for SingulateParams {
 }
 
 impl SingulateParams {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<(), PushError> {
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), dispick_core::ParamError> {
+        use dispick_core::ParamError;
         for (n, x) in [
             ("free_tolerance_m", self.free_tolerance_m),
             ("push_distance_m", self.push_distance_m),
@@ -70,9 +71,10 @@ impl SingulateParams {
             ("finger_half_m", self.finger_half_m),
         ] {
             if !(x.is_finite() && x > 0.0 && x < 2.0) {
-                return Err(PushError::InvalidParameter(format!(
-                    "{n} = {x} must be finite, positive and below 2 m"
-                )));
+                return Err(ParamError::new(
+                    n,
+                    format!("must be finite, positive and below 2 m, got {x}"),
+                ));
             }
         }
         for (n, x) in [
@@ -82,16 +84,17 @@ impl SingulateParams {
             ("workspace_margin_m", self.workspace_margin_m),
         ] {
             if !(x.is_finite() && (0.0..2.0).contains(&x)) {
-                return Err(PushError::InvalidParameter(format!(
-                    "{n} = {x} must be finite, non-negative and below 2 m"
-                )));
+                return Err(ParamError::new(
+                    n,
+                    format!("must be finite, non-negative and below 2 m, got {x}"),
+                ));
             }
         }
         if !(4..=360).contains(&self.directions) {
-            return Err(PushError::InvalidParameter(format!(
-                "directions = {} must be in 4..=360",
-                self.directions
-            )));
+            return Err(ParamError::new(
+                "directions",
+                format!("must be in 4..=360, got {}", self.directions),
+            ));
         }
         Ok(())
     }

@@ -265,6 +265,41 @@ fn no_free_space_is_an_error() {
     );
 }
 
+/// A bad parameter is `PushError::InvalidParameter` naming the field from `validate()`, and
+/// `Error::InvalidParameter` with the same field from the planners' constructors.
+#[test]
+fn parameter_errors_name_the_field() {
+    use dispick_push::{PushError, SingulateParams, SingulatingPush};
+    let p = PushParams {
+        gap_fraction: 0.0,
+        ..Default::default()
+    };
+    let e = PushError::from(p.validate().unwrap_err());
+    assert!(
+        matches!(&e, PushError::InvalidParameter(p) if p.name == "gap_fraction"),
+        "{e}"
+    );
+    let e = FreestPointPush::new(p).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidParameter(p) if p.name == "gap_fraction"),
+        "{e}"
+    );
+    let s = SingulateParams {
+        directions: 2,
+        ..Default::default()
+    };
+    let e = SingulatingPush::new(s).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidParameter(p) if p.name == "directions"),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("invalid parameter `directions`: "),
+        "{e}"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]
