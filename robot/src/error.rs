@@ -54,9 +54,10 @@ impl std::fmt::Display for Unreachable {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RobotError {
-    /// A parameter is out of its domain (negative speed, NaN length, inverted limits, ...).
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
+    /// A parameter is out of its domain (negative speed, NaN length, inverted limits, ...); names
+    /// the field.
+    #[error(transparent)]
+    InvalidParameter(#[from] dispick_core::ParamError),
     /// A pose or joint vector contains NaN/infinite values or is otherwise malformed.
     #[error("invalid input: {0}")]
     InvalidInput(String),
@@ -85,8 +86,11 @@ pub enum RobotError {
 }
 
 impl From<RobotError> for dispick_core::Error {
+    /// The parameter error stays typed ([`dispick_core::Error::InvalidParameter`]), a core error
+    /// is returned as it is, the others are boxed as a component error.
     fn from(e: RobotError) -> Self {
         match e {
+            RobotError::InvalidParameter(p) => dispick_core::Error::InvalidParameter(p),
             RobotError::Core(c) => c,
             other => dispick_core::Error::component(other),
         }

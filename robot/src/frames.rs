@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, RobotError};
 use crate::kinematics::wrap_angle;
+use dispick_core::ParamError;
 
 /// Rotation of a top-down TCP: z = −z_base (approach), x = (cos yaw, sin yaw, 0) (closing axis),
 /// y = z × x.
@@ -53,13 +54,14 @@ impl TopDownPose {
     }
 
     /// Checks that every value is finite.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if self.position_m.iter().all(|x| x.is_finite()) && self.yaw_rad.is_finite() {
             Ok(())
         } else {
-            Err(RobotError::InvalidInput(format!(
-                "top-down pose must be finite: {self:?}"
-            )))
+            Err(ParamError::new(
+                "position_m, yaw_rad",
+                format!("top-down pose must be finite: {self:?}"),
+            ))
         }
     }
 
@@ -143,18 +145,19 @@ impl Default for GraspPoseParams {
 
 impl GraspPoseParams {
     /// Checks the values.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if !self.finger_depth_m.is_finite() || self.finger_depth_m < 0.0 {
-            return Err(RobotError::InvalidParameter(format!(
-                "finger_depth_m must be finite and >= 0, got {}",
-                self.finger_depth_m
-            )));
+            return Err(ParamError::new(
+                "finger_depth_m",
+                format!("must be finite and >= 0, got {}", self.finger_depth_m),
+            ));
         }
         if let Some(z) = self.min_tcp_z_m
             && !z.is_finite()
         {
-            return Err(RobotError::InvalidParameter(
-                "min_tcp_z_m must be finite".into(),
+            return Err(ParamError::new(
+                "min_tcp_z_m",
+                format!("must be finite, got {z}"),
             ));
         }
         Ok(())
@@ -241,7 +244,7 @@ impl PushPath {
     }
 
     /// Checks that both points are finite.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if self
             .start_m
             .iter()
@@ -250,9 +253,10 @@ impl PushPath {
         {
             Ok(())
         } else {
-            Err(RobotError::InvalidInput(format!(
-                "push path must be finite: {self:?}"
-            )))
+            Err(ParamError::new(
+                "start_m, end_m",
+                format!("push path must be finite: {self:?}"),
+            ))
         }
     }
 
@@ -276,9 +280,11 @@ impl PushPath {
     pub fn waypoints(&self, approach_m: f64, retreat_m: f64) -> Result<[TopDownPose; 4]> {
         self.validate()?;
         if !approach_m.is_finite() || !retreat_m.is_finite() {
-            return Err(RobotError::InvalidParameter(
-                "approach and retreat heights must be finite".into(),
-            ));
+            return Err(ParamError::new(
+                "approach_m, retreat_m",
+                "approach and retreat heights must be finite",
+            )
+            .into());
         }
         let yaw = self.yaw_rad();
         let start = TopDownPose::new(self.start_m, yaw)?;

@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, RobotError, Singularity, Unreachable};
 use crate::model::{DOF, DhRow, JointLimits, Joints, UrModel};
+use dispick_core::ParamError;
 
 /// Distances below which a configuration counts as singular.
 ///
@@ -59,16 +60,17 @@ impl Default for SingularityTolerances {
 }
 
 impl SingularityTolerances {
-    fn validate(&self) -> Result<()> {
+    fn validate(&self) -> std::result::Result<(), ParamError> {
         for (name, v) in [
             ("shoulder_m", self.shoulder_m),
             ("elbow", self.elbow),
             ("wrist", self.wrist),
         ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(RobotError::InvalidParameter(format!(
-                    "singularity tolerance {name} must be finite and >= 0, got {v}"
-                )));
+                return Err(ParamError::new(
+                    name,
+                    format!("singularity tolerance must be finite and >= 0, got {v}"),
+                ));
             }
         }
         Ok(())

@@ -4,7 +4,8 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, RobotError};
+use crate::error::Result;
+use dispick_core::ParamError;
 
 /// Number of joints of a UR arm.
 pub const DOF: usize = 6;
@@ -76,23 +77,18 @@ impl UrDh {
     }
 
     /// Checks that every parameter is finite, `a2`, `a3` non-zero and `d6` positive.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         let all = [self.d1, self.a2, self.a3, self.d4, self.d5, self.d6];
-        if all.iter().any(|x| !x.is_finite()) {
-            return Err(RobotError::InvalidParameter(format!(
-                "DH parameters must be finite: {self:?}"
-            )));
+        let names = ["d1", "a2", "a3", "d4", "d5", "d6"];
+        if let Some((n, x)) = names.iter().zip(all).find(|(_, x)| !x.is_finite()) {
+            return Err(ParamError::new(*n, format!("must be finite, got {x}")));
         }
-        if self.a2 == 0.0 || self.a3 == 0.0 {
-            return Err(RobotError::InvalidParameter(
-                "DH link lengths a2 and a3 must be non-zero".into(),
-            ));
+        for (n, x) in [("a2", self.a2), ("a3", self.a3)] {
+            if x == 0.0 {
+                return Err(ParamError::new(n, "the link length must be non-zero"));
+            }
         }
-        if self.d6 <= 0.0 {
-            return Err(RobotError::InvalidParameter(
-                "DH wrist offset d6 must be positive".into(),
-            ));
-        }
+        ParamError::check_positive("d6", self.d6)?;
         Ok(())
     }
 
@@ -129,14 +125,17 @@ impl JointLimits {
     }
 
     /// Checks that no bound is NaN and that `min < max` on every joint.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         for j in 0..DOF {
             let (lo, hi) = (self.min_rad[j], self.max_rad[j]);
             if lo.is_nan() || hi.is_nan() || lo >= hi {
-                return Err(RobotError::InvalidParameter(format!(
-                    "joint {} limits must satisfy min < max, got [{lo}, {hi}]",
-                    j + 1
-                )));
+                return Err(ParamError::new(
+                    format!("min_rad[{j}]"),
+                    format!(
+                        "joint {} limits must satisfy min < max, got [{lo}, {hi}]",
+                        j + 1
+                    ),
+                ));
             }
         }
         Ok(())
@@ -229,16 +228,17 @@ impl UrModel {
     }
 
     /// Checks DH parameters, limits and speeds.
-    pub fn validate(&self) -> Result<()> {
-        self.dh.validate()?;
-        self.limits.validate()?;
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        self.dh.validate().map_err(|e| e.within("dh"))?;
+        self.limits.validate().map_err(|e| e.within("limits"))?;
         if self
             .max_speed_rad_s
             .iter()
             .any(|v| !v.is_finite() || *v <= 0.0)
         {
-            return Err(RobotError::InvalidParameter(
-                "maximum joint speeds must be finite and positive".into(),
+            return Err(ParamError::new(
+                "max_speed_rad_s",
+                "maximum joint speeds must be finite and positive",
             ));
         }
         Ok(())

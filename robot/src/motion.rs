@@ -28,6 +28,7 @@ use crate::frames::{GraspPoseParams, HandEye, PushPath, TopDownPose, grasp_pose,
 use crate::kinematics::{UrKinematics, check_joints, check_pose};
 use crate::model::{DOF, Joints, UrModel};
 use crate::profile::Trapezoid;
+use dispick_core::ParamError;
 
 /// Speed and acceleration limits of the time model, and the sampling of linear moves.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,7 +77,7 @@ impl MotionLimits {
     }
 
     /// Checks that every limit is finite and positive.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         let scalars = [
             ("tool_speed_m_s", self.tool_speed_m_s),
             ("tool_accel_m_s2", self.tool_accel_m_s2),
@@ -97,9 +98,10 @@ impl MotionLimits {
             );
         for (name, v) in scalars.into_iter().chain(joints) {
             if !v.is_finite() || v <= 0.0 {
-                return Err(RobotError::InvalidParameter(format!(
-                    "{name} must be finite and positive, got {v}"
-                )));
+                return Err(ParamError::new(
+                    name,
+                    format!("must be finite and positive, got {v}"),
+                ));
             }
         }
         Ok(())
@@ -202,9 +204,11 @@ pub fn linear_move(
 ) -> Result<LinearMove> {
     let v_tool = tool_speed_m_s.unwrap_or(limits.tool_speed_m_s);
     if !v_tool.is_finite() || v_tool <= 0.0 {
-        return Err(RobotError::InvalidParameter(format!(
-            "tool speed must be finite and positive, got {v_tool}"
-        )));
+        return Err(ParamError::new(
+            "tool_speed_m_s",
+            format!("tool speed must be finite and positive, got {v_tool}"),
+        )
+        .into());
     }
     let from = kin.fk_tcp(start)?;
     let len = (target.translation.vector - from.translation.vector).norm();
@@ -237,9 +241,11 @@ pub fn linear_move(
         .ceil()
         .max(1.0);
     if n > 1e6 {
-        return Err(RobotError::InvalidParameter(format!(
-            "linear move needs {n} samples; raise linear_step_m / linear_step_rad"
-        )));
+        return Err(ParamError::new(
+            "linear_step_m",
+            format!("linear move needs {n} samples; raise linear_step_m / linear_step_rad"),
+        )
+        .into());
     }
     let n = n as usize;
     let path_err = |sample: usize, reason: String| RobotError::CartesianPath {
@@ -329,7 +335,7 @@ impl Default for CycleParams {
 
 impl CycleParams {
     /// Checks the values (heights and times finite and >= 0, push speed > 0).
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         for (name, v) in [
             ("approach_height_m", self.approach_height_m),
             ("lift_height_m", self.lift_height_m),
@@ -338,16 +344,17 @@ impl CycleParams {
             ("push_retreat_m", self.push_retreat_m),
         ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(RobotError::InvalidParameter(format!(
-                    "{name} must be finite and >= 0, got {v}"
-                )));
+                return Err(ParamError::new(
+                    name,
+                    format!("must be finite and >= 0, got {v}"),
+                ));
             }
         }
         if !self.push_speed_m_s.is_finite() || self.push_speed_m_s <= 0.0 {
-            return Err(RobotError::InvalidParameter(format!(
-                "push_speed_m_s must be finite and positive, got {}",
-                self.push_speed_m_s
-            )));
+            return Err(ParamError::new(
+                "push_speed_m_s",
+                format!("must be finite and positive, got {}", self.push_speed_m_s),
+            ));
         }
         Ok(())
     }
@@ -521,22 +528,27 @@ impl UrMotionModel {
     /// (TCP yaw 0), in the IK solution closest to `home_reference`; drop is the IK solution of
     /// `drop_tcp_base` with the fastest joint move from home.
     pub fn new(config: CellConfig) -> Result<Self> {
-        config.limits.validate()?;
-        config.cycle.validate()?;
-        config.drop_tcp_base.validate()?;
+        config.limits.validate().map_err(|e| e.within("limits"))?;
+        config.cycle.validate().map_err(|e| e.within("cycle"))?;
+        config
+            .drop_tcp_base
+            .validate()
+            .map_err(|e| e.within("drop_tcp_base"))?;
         check_joints(&config.home_reference)?;
         check_pose(&config.hand_eye.camera_in_flange, "camera_in_flange")?;
         check_pose(&config.base_in_world, "base_in_world")?;
         if !config.workspace_centre_world.iter().all(|x| x.is_finite()) {
-            return Err(RobotError::InvalidParameter(
-                "workspace_centre_world must be finite".into(),
-            ));
+            return Err(ParamError::new("workspace_centre_world", "must be finite").into());
         }
         if !config.capture_height_m.is_finite() || config.capture_height_m <= 0.0 {
-            return Err(RobotError::InvalidParameter(format!(
-                "capture_height_m must be finite and positive, got {}",
-                config.capture_height_m
-            )));
+            return Err(ParamError::new(
+                "capture_height_m",
+                format!(
+                    "must be finite and positive, got {}",
+                    config.capture_height_m
+                ),
+            )
+            .into());
         }
         let kin = UrKinematics::new(config.model.clone())?.with_tcp(config.tcp_in_flange)?;
         let world_in_base = config.base_in_world.inverse();

@@ -32,9 +32,10 @@ fn check_positive(name: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(RobotError::InvalidParameter(format!(
-            "{name} must be finite and positive, got {v}"
-        )))
+        Err(
+            dispick_core::ParamError::new(name, format!("must be finite and positive, got {v}"))
+                .into(),
+        )
     }
 }
 

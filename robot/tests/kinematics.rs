@@ -399,3 +399,22 @@ proptest! {
         prop_assert!(matches!(k.ik_flange(&t), Err(RobotError::Unreachable(_))));
     }
 }
+
+/// A bad parameter is `RobotError::InvalidParameter` naming the field, dotted from the model
+/// (`dh.d6`), and stays typed through the core envelope.
+#[test]
+fn parameter_errors_name_the_field() {
+    let mut m = UrModel::of(UrVariant::Ur5e);
+    m.dh.d6 = -0.1;
+    let e = UrKinematics::new(m).unwrap_err();
+    assert!(
+        matches!(&e, RobotError::InvalidParameter(p) if p.name == "dh.d6"),
+        "{e}"
+    );
+    assert!(
+        e.to_string().starts_with("invalid parameter `dh.d6`: "),
+        "{e}"
+    );
+    let core: dispick_core::Error = e.into();
+    assert!(matches!(core, dispick_core::Error::InvalidParameter(p) if p.name == "dh.d6"));
+}
