@@ -15,6 +15,7 @@ use crate::raycast::{
 };
 use crate::scene::{ObjectId, Scene};
 use crate::texture::{Texture, table_colour, to_u8};
+use dispick_core::ParamError;
 use dispick_core::{
     Background, CameraIntrinsics, DepthImage, PixelRect, RgbImage, RgbdFrame, Workspace,
 };
@@ -57,14 +58,15 @@ impl Default for NoiseParams {
 
 impl NoiseParams {
     /// Check ranges.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         check_non_negative("noise.depth_sigma_m", self.depth_sigma_m)?;
         check_non_negative("noise.depth_sigma_quad", self.depth_sigma_quad)?;
         check_positive("noise.edge_threshold_m", self.edge_threshold_m)?;
         check_non_negative("noise.colour_sigma", self.colour_sigma)?;
         if !(0.0..=1.0).contains(&self.edge_dropout_prob) {
-            return Err(SimError::InvalidParameter(
-                "noise.edge_dropout_prob must be in [0, 1]".into(),
+            return Err(ParamError::new(
+                "noise.edge_dropout_prob",
+                format!("must be in [0, 1], got {}", self.edge_dropout_prob),
             ));
         }
         Ok(())
@@ -131,10 +133,14 @@ impl Camera {
             )
             .map_err(SimError::Core)?;
         if intrinsics.width != width || intrinsics.height != height {
-            return Err(SimError::InvalidParameter(format!(
-                "scaling {}x{} to {width}x{height} gives {}x{}",
-                k.width, k.height, intrinsics.width, intrinsics.height
-            )));
+            return Err(ParamError::new(
+                "width, height",
+                format!(
+                    "scaling {}x{} to {width}x{height} gives {}x{}",
+                    k.width, k.height, intrinsics.width, intrinsics.height
+                ),
+            )
+            .into());
         }
         Ok(Self {
             intrinsics,
@@ -155,24 +161,20 @@ impl Camera {
     }
 
     /// Check the camera.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         self.intrinsics
             .validate()
-            .map_err(|e| SimError::Core(dispick_core::Error::InvalidIntrinsics(e)))?;
+            .map_err(|e| e.within("camera.intrinsics"))?;
         let t = self.pose.translation.vector;
         if !(t.iter().all(|v| v.is_finite())
             && self.pose.rotation.coords.iter().all(|v| v.is_finite()))
         {
-            return Err(SimError::InvalidParameter(
-                "camera pose must be finite".into(),
-            ));
+            return Err(ParamError::new("camera.pose", "must be finite"));
         }
         check_non_negative("camera.ambient", self.ambient)?;
         check_non_negative("camera.diffuse", self.diffuse)?;
         if !self.light_offset_m.iter().all(|v| v.is_finite()) {
-            return Err(SimError::InvalidParameter(
-                "camera light offset must be finite".into(),
-            ));
+            return Err(ParamError::new("camera.light_offset_m", "must be finite"));
         }
         if let Some(n) = &self.noise {
             n.validate()?;

@@ -1,21 +1,24 @@
 //! The error type of dispick-sim.
 
+use dispick_core::ParamError;
 use std::path::PathBuf;
 
 /// Everything that can go wrong in the simulator.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// A parameter is out of range, NaN or inconsistent.
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
-    /// An object specification cannot be built (degenerate shape, bad mass, ...).
-    #[error("invalid object `{name}`: {reason}")]
+    /// A parameter is out of range, NaN or inconsistent; names the field (`pile.count_max`,
+    /// `gripper.max_opening_m`, ...).
+    #[error(transparent)]
+    InvalidParameter(#[from] ParamError),
+    /// An object specification cannot be built (degenerate shape, bad mass, ...): the object and
+    /// its field ([`crate::ObjectSpec::validate`]: `mass_kg`, `parts[0].radius`, ...).
+    #[error("invalid object `{name}`: `{}` {}", .reason.name, .reason.reason)]
     InvalidObject {
         /// Name of the object.
         name: String,
         /// What is wrong with it.
-        reason: String,
+        reason: ParamError,
     },
     /// A body's state became NaN or infinite (the physics diverged).
     #[error("non-finite state of {what} at t = {time_s:.4} s")]
@@ -74,31 +77,32 @@ pub enum SimError {
 /// Result alias of dispick-sim.
 pub type Result<T> = std::result::Result<T, SimError>;
 
+impl SimError {
+    /// The object `name` is invalid because of `reason`.
+    pub fn invalid_object(name: &str, reason: ParamError) -> Self {
+        SimError::InvalidObject {
+            name: name.to_string(),
+            reason,
+        }
+    }
+}
+
 impl From<SimError> for dispick_core::Error {
+    /// The parameter error stays typed ([`dispick_core::Error::InvalidParameter`]), a core error
+    /// is returned as it is, the others are boxed as a component error.
     fn from(e: SimError) -> Self {
         match e {
+            SimError::InvalidParameter(p) => dispick_core::Error::InvalidParameter(p),
             SimError::Core(c) => c,
             other => dispick_core::Error::Component(Box::new(other)),
         }
     }
 }
 
-pub(crate) fn check_positive(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::InvalidParameter(format!(
-            "{name} must be positive and finite, got {v}"
-        )))
-    }
+pub(crate) fn check_positive(name: &str, v: f64) -> std::result::Result<(), ParamError> {
+    ParamError::check_positive(name, v)
 }
 
-pub(crate) fn check_non_negative(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::InvalidParameter(format!(
-            "{name} must be >= 0 and finite, got {v}"
-        )))
-    }
+pub(crate) fn check_non_negative(name: &str, v: f64) -> std::result::Result<(), ParamError> {
+    ParamError::check_non_negative(name, v)
 }

@@ -11,6 +11,7 @@ use crate::convert::{iso_to_pose, vec_from_glam, vec_to_glam};
 use crate::error::{Result, SimError, check_non_negative, check_positive};
 use crate::robot_time::{RobotTimeModel, UrTimeModel};
 use crate::scene::{ObjectId, Scene, TAG_GRIPPER, iso_xyz};
+use dispick_core::ParamError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -112,7 +113,7 @@ impl Default for GripperParams {
 
 impl GripperParams {
     /// Check ranges.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         for (n, v) in [
             ("gripper.max_opening_m", self.max_opening_m),
             ("gripper.finger_width_m", self.finger_width_m),
@@ -152,8 +153,9 @@ impl GripperParams {
             check_non_negative(n, v)?;
         }
         if self.max_opening_m > 0.5 {
-            return Err(SimError::InvalidParameter(
-                "gripper.max_opening_m must be <= 0.5 m".into(),
+            return Err(ParamError::new(
+                "gripper.max_opening_m",
+                format!("must be <= 0.5 m, got {}", self.max_opening_m),
             ));
         }
         Ok(())

@@ -240,7 +240,8 @@ fn bare_obj(
         in_default_mix: true,
         friction: own.friction.or(d.friction).unwrap_or(0.8),
     };
-    spec.validate().map_err(|e| file_err(obj, e))?;
+    spec.validate()
+        .map_err(|e| file_err(obj, SimError::invalid_object(&spec.name, e)))?;
     Ok(spec)
 }
 
@@ -416,7 +417,7 @@ fn from_urdf(path: &Path, options: ObjectSetOptions) -> Result<ObjectSpec> {
         let primitive = |shape: PartShape, what: &str| -> Result<Part> {
             shape
                 .validate()
-                .map_err(|m| file_err(path, format!("{}: {m}", el(what))))?;
+                .map_err(|e| file_err(path, format!("{}: `{}` {}", el(what), e.name, e.reason)))?;
             let mut p = Part::new(shape);
             p.pose = origin;
             Ok(p)
@@ -501,7 +502,8 @@ fn from_urdf(path: &Path, options: ObjectSetOptions) -> Result<ObjectSpec> {
         in_default_mix: true,
         friction,
     };
-    spec.validate().map_err(|e| file_err(path, e))?;
+    spec.validate()
+        .map_err(|e| file_err(path, SimError::invalid_object(&spec.name, e)))?;
     Ok(spec)
 }
 

@@ -7,6 +7,7 @@
 
 use crate::error::{Result, SimError};
 use crate::texture::Texture;
+use dispick_core::ParamError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -65,14 +66,9 @@ impl PartShape {
     }
 
     /// Validate the dimensions (finite, positive; hulls must be non-degenerate).
-    pub fn validate(&self) -> std::result::Result<(), String> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(format!("{name} must be positive and finite, got {v}"))
-            }
-        };
+    /// The error names the dimension (`radius`, `half_extents[1]`, `points`).
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        let pos = ParamError::check_positive;
         match self {
             PartShape::Cuboid { half_extents: h } => {
                 for (i, v) in h.iter().enumerate() {
@@ -94,11 +90,14 @@ impl PartShape {
             PartShape::Ball { radius } => pos("radius", *radius),
             PartShape::ConvexHull { points } => {
                 if points.iter().flatten().any(|v| !v.is_finite()) {
-                    return Err("hull points must be finite".into());
+                    return Err(ParamError::new("points", "hull points must be finite"));
                 }
                 match crate::raycast::hull_volume(points) {
                     Some(v) if v > 1e-12 => Ok(()),
-                    _ => Err("convex hull is degenerate (needs >= 4 non-coplanar points)".into()),
+                    _ => Err(ParamError::new(
+                        "points",
+                        "convex hull is degenerate (needs >= 4 non-coplanar points)",
+                    )),
                 }
             }
         }
@@ -217,30 +216,30 @@ impl ObjectSpec {
         }
     }
 
-    /// Check the spec: non-empty, valid parts, positive mass and volume.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |reason: String| SimError::InvalidObject {
-            name: self.name.clone(),
-            reason,
-        };
+    /// Check the spec: non-empty, valid parts, positive mass and volume. The error names the
+    /// field (`mass_kg`, `parts[1].radius`, ...); [`SimError::invalid_object`] adds the
+    /// object's name.
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if self.parts.is_empty() {
-            return Err(bad("no parts".into()));
+            return Err(ParamError::new(
+                "parts",
+                "an object needs at least one part",
+            ));
         }
-        if !(self.mass_kg.is_finite() && self.mass_kg > 0.0) {
-            return Err(bad(format!("mass must be positive, got {}", self.mass_kg)));
-        }
-        if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(bad(format!("friction must be >= 0, got {}", self.friction)));
-        }
+        ParamError::check_positive("mass_kg", self.mass_kg)?;
+        ParamError::check_non_negative("friction", self.friction)?;
         for (i, p) in self.parts.iter().enumerate() {
             p.shape
                 .validate()
-                .map_err(|r| bad(format!("part {i}: {r}")))?;
+                .map_err(|e| e.within(&format!("parts[{i}]")))?;
             let t = p.pose.translation.vector;
             if !(t.iter().all(|v| v.is_finite())
                 && p.pose.rotation.coords.iter().all(|v| v.is_finite()))
             {
-                return Err(bad(format!("part {i}: non-finite pose")));
+                return Err(ParamError::new(
+                    format!("parts[{i}].pose"),
+                    "must be finite",
+                ));
             }
         }
         Ok(())
@@ -299,9 +298,11 @@ impl ObjectSpec {
             message,
         };
         if !(scale.is_finite() && scale > 0.0) {
-            return Err(SimError::InvalidParameter(format!(
-                "OBJ scale must be positive, got {scale}"
-            )));
+            return Err(ParamError::new(
+                "scale",
+                format!("OBJ scale must be positive, got {scale}"),
+            )
+            .into());
         }
         let (models, _) = tobj::load_obj(
             path,
@@ -371,7 +372,8 @@ impl ObjectSpec {
             in_default_mix: true,
             friction: 0.8,
         };
-        spec.validate()?;
+        spec.validate()
+            .map_err(|e| SimError::invalid_object(&spec.name, e))?;
         Ok(spec)
     }
 }

@@ -2,9 +2,10 @@
 //! walls, each allowed to settle, then the box is removed, the heap settles again and objects
 //! that ended outside the workspace are rejected (removed).
 
-use crate::error::{Result, SimError, check_non_negative, check_positive};
+use crate::error::{Result, check_non_negative, check_positive};
 use crate::objects::ObjectSpec;
 use crate::scene::{ObjectId, Scene, SceneParams, StaticKind, iso_xyz};
+use dispick_core::ParamError;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -75,22 +76,31 @@ impl PileParams {
     }
 
     /// Check ranges.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         if self.count_min > self.count_max {
-            return Err(SimError::InvalidParameter(
-                "pile.count_min > pile.count_max".into(),
+            return Err(ParamError::new(
+                "pile.count_min",
+                format!(
+                    "must be at most pile.count_max = {}, got {}",
+                    self.count_max, self.count_min
+                ),
             ));
         }
         if self.count_max > 200 {
-            return Err(SimError::InvalidParameter(
-                "pile.count_max must be <= 200".into(),
+            return Err(ParamError::new(
+                "pile.count_max",
+                format!("must be <= 200, got {}", self.count_max),
             ));
         }
         check_non_negative("pile.drop_height_min_m", self.drop_height_min_m)?;
         check_positive("pile.drop_height_max_m", self.drop_height_max_m)?;
         if self.drop_height_min_m > self.drop_height_max_m {
-            return Err(SimError::InvalidParameter(
-                "pile.drop_height_min_m > max".into(),
+            return Err(ParamError::new(
+                "pile.drop_height_min_m",
+                format!(
+                    "must be at most pile.drop_height_max_m = {}, got {}",
+                    self.drop_height_max_m, self.drop_height_min_m
+                ),
             ));
         }
         check_non_negative("pile.disc_radius_m", self.disc_radius_m)?;
@@ -101,9 +111,7 @@ impl PileParams {
         check_non_negative("pile.per_object_cap_s", self.per_object_cap_s)?;
         check_non_negative("pile.final_cap_s", self.final_cap_s)?;
         if !self.centre.iter().all(|v| v.is_finite()) {
-            return Err(SimError::InvalidParameter(
-                "pile.centre must be finite".into(),
-            ));
+            return Err(ParamError::new("pile.centre", "must be finite"));
         }
         Ok(())
     }
@@ -139,14 +147,14 @@ pub fn pile_kinds(library: &[ObjectSpec], params: &PileParams) -> Result<Vec<Arc
                     .find(|s| &s.name == n)
                     .cloned()
                     .map(Arc::new)
-                    .ok_or_else(|| SimError::InvalidParameter(format!("unknown object kind `{n}`")))
+                    .ok_or_else(|| {
+                        ParamError::new("pile.kinds", format!("unknown object kind `{n}`")).into()
+                    })
             })
             .collect::<Result<_>>()?,
     };
     if kinds.is_empty() {
-        return Err(SimError::InvalidParameter(
-            "no object kinds to draw from".into(),
-        ));
+        return Err(ParamError::new("pile.kinds", "no object kinds to draw from").into());
     }
     Ok(kinds)
 }

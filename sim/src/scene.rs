@@ -3,6 +3,7 @@
 use crate::convert::{iso_to_pose, pose_to_iso, vec_from_glam, vec_to_glam};
 use crate::error::{Result, SimError, check_non_negative, check_positive};
 use crate::objects::{ObjectSpec, PartShape};
+use dispick_core::ParamError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -84,17 +85,18 @@ impl Default for PhysicsParams {
 
 impl PhysicsParams {
     /// Check ranges.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         check_positive("physics.dt", self.dt)?;
         if self.dt > 0.05 {
-            return Err(SimError::InvalidParameter(format!(
-                "physics.dt {} s is too large",
-                self.dt
-            )));
+            return Err(ParamError::new(
+                "physics.dt",
+                format!("must be at most 0.05 s, got {}", self.dt),
+            ));
         }
         if self.solver_iterations == 0 || self.solver_iterations > 100 {
-            return Err(SimError::InvalidParameter(
-                "physics.solver_iterations must be in 1..=100".into(),
+            return Err(ParamError::new(
+                "physics.solver_iterations",
+                format!("must be in 1..=100, got {}", self.solver_iterations),
             ));
         }
         check_positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
@@ -109,10 +111,13 @@ impl PhysicsParams {
         )?;
         check_non_negative("physics.rolling_resistance_m", self.rolling_resistance_m)?;
         if self.rolling_resistance_m > 0.01 {
-            return Err(SimError::InvalidParameter(format!(
-                "physics.rolling_resistance_m = {} m is not a rolling resistance (at most 0.01 m)",
-                self.rolling_resistance_m
-            )));
+            return Err(ParamError::new(
+                "physics.rolling_resistance_m",
+                format!(
+                    "{} m is not a rolling resistance (at most 0.01 m)",
+                    self.rolling_resistance_m
+                ),
+            ));
         }
         check_non_negative(
             "physics.allowed_linear_error_m",
@@ -190,7 +195,7 @@ impl Default for SceneParams {
 
 impl SceneParams {
     /// Check ranges and consistency.
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
         self.physics.validate()?;
         check_positive("table_half_m", self.table_half_m)?;
         check_positive("table_thickness_m", self.table_thickness_m)?;
@@ -198,8 +203,9 @@ impl SceneParams {
         check_positive("workspace_half_m", self.workspace_half_m)?;
         check_non_negative("lost_margin_m", self.lost_margin_m)?;
         if self.workspace_half_m > self.table_half_m {
-            return Err(SimError::InvalidParameter(
-                "the workspace must lie on the table".into(),
+            return Err(ParamError::new(
+                "workspace_half_m",
+                "the workspace must lie on the table",
             ));
         }
         if let Some(b) = &self.bin {
@@ -207,8 +213,9 @@ impl SceneParams {
             check_positive("bin.height_m", b.height_m)?;
             check_positive("bin.thickness_m", b.thickness_m)?;
             if b.inner_half_m + b.thickness_m > self.table_half_m {
-                return Err(SimError::InvalidParameter(
-                    "the bin must lie on the table".into(),
+                return Err(ParamError::new(
+                    "bin.inner_half_m",
+                    "the bin must lie on the table",
                 ));
             }
         }
@@ -310,7 +317,7 @@ pub(crate) fn object_collider(shape: &PartShape) -> Result<SharedShape> {
                 .map(|p| Vector::new(f(p[0]), f(p[1]), f(p[2])))
                 .collect();
             SharedShape::convex_hull(&pts)
-                .ok_or_else(|| SimError::InvalidParameter("degenerate convex hull".into()))?
+                .ok_or_else(|| ParamError::new("points", "degenerate convex hull"))?
         }
     })
 }
@@ -498,13 +505,12 @@ impl Scene {
 
     /// Add an object at a world pose; returns its id.
     pub fn add_object(&mut self, spec: Arc<ObjectSpec>, pose: Isometry3<f64>) -> Result<ObjectId> {
-        spec.validate()?;
+        spec.validate()
+            .map_err(|e| SimError::invalid_object(&spec.name, e))?;
         if !(pose.translation.vector.iter().all(|v| v.is_finite())
             && pose.rotation.coords.iter().all(|v| v.is_finite()))
         {
-            return Err(SimError::InvalidParameter(
-                "object pose must be finite".into(),
-            ));
+            return Err(ParamError::new("pose", "object pose must be finite").into());
         }
         let ph = &self.params.physics;
         let body = RigidBodyBuilder::dynamic()

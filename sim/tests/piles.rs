@@ -78,11 +78,21 @@ fn bad_parameters_are_typed_errors() {
     };
     assert!(matches!(
         generate_pile(&SceneParams::default(), &bad, &library, 0),
-        Err(SimError::InvalidParameter(_))
+        Err(SimError::InvalidParameter(p)) if p.name == "pile.count_min"
     ));
     let mut p = SceneParams::default();
     p.physics.dt = f64::NAN;
-    assert!(matches!(Scene::new(p), Err(SimError::InvalidParameter(_))));
+    let e = Scene::new(p).err().map(dispick_core::Error::from);
+    assert!(
+        matches!(&e, Some(dispick_core::Error::InvalidParameter(p)) if p.name == "physics.dt"),
+        "{e:?}"
+    );
+    // An object spec names the object and the field.
+    let mut duck = library[0].clone();
+    duck.mass_kg = 0.0;
+    assert!(matches!(duck.validate(), Err(p) if p.name == "mass_kg"));
+    let e = dispick_sim::SimError::invalid_object(&duck.name, duck.validate().unwrap_err());
+    assert!(e.to_string().contains("`mass_kg` must be"), "{e}");
     let kinds = PileParams {
         kinds: Some(vec!["no_such_thing".into()]),
         ..PileParams::default()
