@@ -161,19 +161,17 @@ mod tests {
             t_global: -1.0,
             ..p
         };
-        assert!(
-            check_params(&g, &neg, &s)
-                .unwrap_err()
-                .contains("policy.t_global")
+        assert_eq!(
+            check_params(&g, &neg, &s).unwrap_err().name,
+            "policy.t_global"
         );
         let iters = GdiParams {
             kmeans_max_iterations: 1_000_000_000,
             ..g
         };
-        assert!(
-            check_params(&iters, &p, &s)
-                .unwrap_err()
-                .contains("gdi.kmeans_max_iterations")
+        assert_eq!(
+            check_params(&iters, &p, &s).unwrap_err().name,
+            "gdi.kmeans_max_iterations"
         );
     }
 }

@@ -210,7 +210,7 @@ impl PickerConfig {
         let policy: PolicyParams =
             override_params(&p0.policy, value(&self.policy).as_ref(), "policy")?;
         let push: PushParams = override_params(&p0.push, value(&self.push).as_ref(), "push")?;
-        check_params(&gdi, &policy, &push)?;
+        check_params(&gdi, &policy, &push).map_err(|e| e.to_string())?;
         let singulate: crate::push::SingulateParams =
             override_params(&p0.singulate, value(&self.singulate).as_ref(), "singulate")?;
         Ok(PickerParams {
@@ -328,9 +328,12 @@ pub fn picker_from_table(variant: Variant, seed: u64, doc: &toml::Table) -> Resu
     PickerConfig::with_overrides(variant, &Overrides::from_table(doc)?).build(seed)
 }
 
-fn at_most(key: &str, v: usize, max: usize) -> Result<(), String> {
+fn at_most(key: &str, v: usize, max: usize) -> Result<(), crate::core::ParamError> {
     if v > max {
-        Err(format!("`{key}` = {v} is more than the {max} accepted"))
+        Err(crate::core::ParamError::new(
+            key,
+            format!("{v} is more than the {max} accepted"),
+        ))
     } else {
         Ok(())
     }
@@ -339,19 +342,20 @@ fn at_most(key: &str, v: usize, max: usize) -> Result<(), String> {
 /// Checks the bounds of a parameter file's values beyond what the libraries' own `validate`
 /// checks: clutter thresholds are scores, so finite and not negative; iteration, restart, cluster
 /// and candidate counts and median radii are capped (constants of this module); sample counts at
-/// most the pixel cap.
+/// most the pixel cap. The error names the table and key (`policy.t_global`).
 pub fn check_params(
     gdi: &GdiParams,
     policy: &PolicyParams,
     push: &PushParams,
-) -> Result<(), String> {
+) -> Result<(), crate::core::ParamError> {
     for (key, t) in [
         ("policy.t_global", policy.t_global),
         ("policy.t_local", policy.t_local),
     ] {
         if !t.is_finite() || t < 0.0 {
-            return Err(format!(
-                "`{key}` = {t}: a clutter threshold is a score, finite and not negative"
+            return Err(crate::core::ParamError::new(
+                key,
+                format!("a clutter threshold is a score, finite and not negative, got {t}"),
             ));
         }
     }
@@ -391,7 +395,10 @@ pub fn check_params(
         ("push.push_height_m", push.push_height_m),
     ] {
         if !v.is_finite() || !(0.0..=10.0).contains(&v) {
-            return Err(format!("`{key}` = {v} m: expected 0 ..= 10 m"));
+            return Err(crate::core::ParamError::new(
+                key,
+                format!("expected 0 ..= 10 m, got {v} m"),
+            ));
         }
     }
     Ok(())
