@@ -343,6 +343,20 @@ impl GdiPlanner {
         if z_tip - zc < f.min_grasp_depth_m || z_tip >= at.z_tip as f64 {
             return None;
         }
+        self.fitted_at(frame, at, z_tip, fg, scratch)
+            .map(|r| (r, Some(z_tip - zc)))
+    }
+
+    /// The rectangle `at` screened again with the fingertips at `z_tip` (camera-z, m) and the
+    /// palm a finger length above them.
+    fn fitted_at(
+        &self,
+        frame: &RgbdFrame,
+        at: Rect,
+        z_tip: f64,
+        fg: &FittedGeometry,
+        scratch: &mut RectScratch,
+    ) -> Option<RectScore> {
         let z_palm = z_tip - self.params.gripper.finger_length_m;
         let (cu, cv) = at.centre;
         score_fitted(
@@ -356,7 +370,6 @@ impl GdiPlanner {
             self.params.free_median_radius,
             scratch,
         )
-        .map(|r| (r, Some(z_tip - zc)))
     }
 
     /// Tries fingertip depths below `at.z_tip`, 5 mm apart, down to the screen's
@@ -399,19 +412,8 @@ impl GdiPlanner {
                 break;
             }
             last = z_tip;
-            let z_palm = z_tip - gr.finger_length_m;
-            let (cu, cv) = at.centre;
-            if let Some(r) = score_fitted(
-                frame.depth(),
-                cu,
-                cv,
-                at.angle,
-                z_tip as f32,
-                z_palm as f32,
-                fg,
-                self.params.free_median_radius,
-                scratch,
-            ) && r.gdi >= first.gdi
+            if let Some(r) = self.fitted_at(frame, at, z_tip, fg, scratch)
+                && r.gdi >= first.gdi
                 && r.wall_slope > best.0.wall_slope
                 // The run may widen as the sides curve out, but by no more than 45° sides
                 // would: a wider step is a neighbour joining the run.
