@@ -5,13 +5,13 @@ use serde::{Deserialize, Serialize};
 /// Thresholds and switches of the decision rule.
 ///
 /// The paper does not publish `T_global` and `T_local`. The defaults were calibrated in the
-/// simulator by a 3 x 3 sweep with Disperse+Grasp on heaps seeded apart from the evaluation
-/// seeds, 150 grasp attempts per cell (`dispick experiment threshold-sweep --trials 150 --seed
-/// 7`, docs/EXPERIMENTS.md): `T_global = 3.0`, `T_local = 6.5` had the most successful picks
-/// per hour (360 MPPH, GS_wm 92.7 % [87.3, 95.9], 10 pushes per 150 grasps); every cell's GS_wm
-/// lies inside the others' intervals, and the cells that push more lose time without gaining
-/// grasp success. The Feature Congestion scale depends on the scene's textures: recalibrate
-/// for a real set-up.
+/// simulator (camera 0.7 m above the table) by a 3 x 3 sweep with Disperse+Grasp on heaps
+/// seeded apart from the evaluation seeds, 150 grasp attempts per cell (`dispick experiment
+/// threshold-sweep --trials 150 --seed 7`, docs/EXPERIMENTS.md): `T_global = 2.75`,
+/// `T_local = 8.0` had the most successful picks per hour (367 MPPH, GS_wm 94.7 % [89.8, 97.3],
+/// 8 pushes per 150 grasps); every cell's GS_wm lies inside the others' intervals but one, and
+/// the cells that push more lose time without gaining grasp success. The Feature Congestion
+/// scale depends on the scene's textures and the camera: recalibrate for a real set-up.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PolicyParams {
@@ -58,8 +58,8 @@ pub struct PolicyParams {
 impl Default for PolicyParams {
     fn default() -> Self {
         PolicyParams {
-            t_global: 3.0,
-            t_local: 6.5,
+            t_global: 2.75,
+            t_local: 8.0,
             top_n: 3,
             max_consecutive_failures: 3,
             disperse: true,

@@ -69,10 +69,11 @@ impl Experiment {
 pub const SWEEP_LCT_M: [f64; 6] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065];
 /// HCT values of the sweep, metres.
 pub const SWEEP_HCT_M: [f64; 5] = [0.005, 0.01, 0.02, 0.03, 0.04];
-/// T_global values of the threshold sweep.
-pub const SWEEP_T_GLOBAL: [f64; 3] = [2.5, 3.0, 3.5];
+/// T_global values of the threshold sweep (centred on the 0.7 m camera's scores: its global
+/// clutter reads ~5 % and its local clutter ~10 % above the 0.6 m camera's, docs/EXPERIMENTS.md).
+pub const SWEEP_T_GLOBAL: [f64; 3] = [2.75, 3.25, 3.75];
 /// T_local values of the threshold sweep.
-pub const SWEEP_T_LOCAL: [f64; 3] = [4.5, 5.5, 6.5];
+pub const SWEEP_T_LOCAL: [f64; 3] = [6.0, 7.0, 8.0];
 /// Seeds of the VGN protocol.
 pub const VGN_SEEDS: u64 = 5;
 

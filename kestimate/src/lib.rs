@@ -120,17 +120,17 @@ pub struct KModel {
 }
 
 impl Default for KModel {
-    /// Fitted in the simulator on 1211 logged decisions of the LCT x HCT sweep (every action's
-    /// A, Gcs and the true object count), R² = 0.89, RMS residual 1.1 objects:
+    /// Fitted in the simulator on 1820 logged decisions of the LCT x HCT sweep (every action's
+    /// A, Gcs and the true object count), R² = 0.94, RMS residual 1.0 objects:
     /// `dispick experiment gdi-sweep --trials 40 --seed 100 --out runs/sweep` then
     /// `dispick fit-k runs/sweep/trials.jsonl` (see docs/EXPERIMENTS.md). The coefficients hold
-    /// for the simulator's YCB-like objects, its 0.6 m top-down D435-like camera and the Feature
+    /// for the simulator's YCB-like objects, its 0.7 m top-down D435-like camera and the Feature
     /// Congestion scores of its textures; refit with [`KModel::fit`] for other objects or cameras.
     fn default() -> Self {
         KModel {
-            b0: -7.010,
-            b1: 16.206,
-            b2: 4.162,
+            b0: -7.356,
+            b1: 16.224,
+            b2: 4.328,
             k_max: 30,
         }
     }
@@ -446,8 +446,8 @@ mod tests {
         assert_eq!(KEstimator::exact().estimate(&obs(Some(3))), 3);
         assert_eq!(KEstimator::exact().estimate(&obs(Some(0))), 1);
         assert_eq!(KEstimator::exact().estimate(&obs(Some(500))), 500);
-        // Without the true count: the default (fitted) model, -7.010 + 16.206 * 0.1 + 4.162 * 2
-        // = 2.93, rounded to 3.
+        // Without the true count: the default (fitted) model, -7.356 + 16.224 * 0.1 + 4.328 * 2
+        // = 2.92, rounded to 3.
         assert_eq!(KEstimator::exact().estimate(&obs(None)), 3);
         assert_eq!(KEstimator::default().estimate(&obs(Some(9))), 3);
         let e = KEstimator::regression(KModel::new(2.0, 0.0, 1.0, 20).unwrap());

@@ -92,9 +92,11 @@ pub struct Camera {
 }
 
 impl Default for Camera {
-    /// A RealSense D435 at 640x480 (fx = fy = 615), top-down 0.6 m above the table centre.
+    /// A RealSense D435 at 640x480 (fx = fy = 615), top-down 0.7 m above the table centre: the
+    /// height of the spec's 0.5–0.7 m range at which the image covers the whole 0.5 m
+    /// workspace (docs/SIMULATION.md, "Camera").
     fn default() -> Self {
-        Self::top_down(CameraIntrinsics::realsense_d435_640x480(), 0.6)
+        Self::top_down(CameraIntrinsics::realsense_d435_640x480(), 0.7)
     }
 }
 

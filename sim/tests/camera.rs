@@ -148,9 +148,12 @@ fn pose(t: [f64; 3], axis_angle: [f64; 3]) -> Isometry3<f64> {
 #[test]
 fn table_reads_its_exact_depth() {
     let scene = Scene::new(SceneParams::default()).unwrap();
-    let out = Renderer::new(Camera::default())
-        .unwrap()
-        .render_exact(&scene);
+    let out = Renderer::new(Camera::top_down(
+        CameraIntrinsics::realsense_d435_640x480(),
+        0.6,
+    ))
+    .unwrap()
+    .render_exact(&scene);
     assert!(out.depth.iter().all(|&d| d == 0.6f32));
     // A tilted camera: depth of the plane z = 0 along each pixel ray.
     let mut camera = small_camera();
@@ -263,7 +266,7 @@ fn compound_parts_are_all_rendered() {
     scene
         .add_object(Arc::new(spec), pose([0.0, 0.0, 0.05], [0.0; 3]))
         .unwrap();
-    let camera = Camera::default();
+    let camera = Camera::top_down(CameraIntrinsics::realsense_d435_640x480(), 0.6);
     let out = Renderer::new(camera.clone()).unwrap().render_exact(&scene);
     let k = camera.intrinsics;
     // Depth at the pixel of each part's top point (the first hit along that ray).
