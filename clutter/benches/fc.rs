@@ -58,5 +58,28 @@ fn fc(c: &mut Criterion) {
     g.finish();
 }
 
+/// With `--features parallel`: the same frames with the rows and bands on the rayon pool
+/// (`RAYON_NUM_THREADS` threads): `cargo bench -p dispick-clutter --features parallel`.
+#[cfg(feature = "parallel")]
+fn fc_parallel(c: &mut Criterion) {
+    let model = FeatureCongestion::new(FcParams::default())
+        .expect("default parameters")
+        .with_parallel(true);
+    let mut g = c.benchmark_group(format!("fc_parallel_{}t", rayon::current_num_threads()));
+    g.sample_size(30);
+    for (w, h) in [(640u32, 480u32), (320, 240)] {
+        let img = scene(w, h);
+        let mut ws = FcWorkspace::new();
+        model.compute(&img, &mut ws).expect("first frame");
+        g.bench_function(format!("{w}x{h}"), |b| {
+            b.iter(|| black_box(model.compute(black_box(&img), &mut ws).expect("frame")))
+        });
+    }
+    g.finish();
+}
+
+#[cfg(not(feature = "parallel"))]
 criterion_group!(benches, fc);
+#[cfg(feature = "parallel")]
+criterion_group!(benches, fc, fc_parallel);
 criterion_main!(benches);

@@ -16,7 +16,8 @@ use std::time::Instant;
 pub struct StageTimings {
     /// Plausibility checks and workspace detection (with the support fit they trigger).
     pub workspace_ms: f64,
-    /// Clutter map (0 when not computed).
+    /// Clutter map (0 when not computed). With the `parallel` feature it runs beside the
+    /// workspace stage, so the stages can add up to more than `total_ms`.
     pub clutter_ms: f64,
     /// Object area, k estimate and grasp planning.
     pub grasp_ms: f64,
@@ -486,16 +487,8 @@ impl Picker {
         self.auto_workspace = params;
     }
 
-    /// Decides on `frame` and returns the decision with its trace.
-    ///
-    /// Errors: [`Error::Implausible`] when the plausibility checks reject the frame, else the
-    /// components' errors.
-    pub fn decide_traced(&mut self, frame: &RgbdFrame) -> Result<(Decision, DecisionTrace)> {
-        let t0 = Instant::now();
-        let seed = mix_seed(self.seed, self.step);
-        self.step += 1;
-        let mut timing = StageTimings::default();
-
+    /// The frame checks, the workspace detection and a tilted camera's top-down view.
+    fn prepare(&self, frame: &RgbdFrame) -> Result<Prepared> {
         let mut warnings = Vec::new();
         let quality = match &self.plausibility {
             Some(p) => {
@@ -506,52 +499,102 @@ impl Picker {
             None => None,
         };
         let mut detected = None;
-        let restricted;
-        let frame = match (&self.auto_workspace, frame.workspace()) {
-            (Some(p), None) => match frame.clone().with_detected_workspace(p) {
+        let mut restricted = None;
+        if let (Some(p), None) = (&self.auto_workspace, frame.workspace()) {
+            match frame.clone().with_detected_workspace(p) {
                 Ok((f, d)) => {
                     detected = Some(d);
-                    restricted = f;
-                    &restricted
+                    restricted = Some(f);
                 }
-                Err(Error::EmptyScene(m)) => {
-                    warnings.push(Warning::new(
-                        "no_workspace",
-                        format!("workspace detection failed ({m}); planning on the whole frame"),
-                    ));
-                    frame
-                }
+                Err(Error::EmptyScene(m)) => warnings.push(Warning::new(
+                    "no_workspace",
+                    format!("workspace detection failed ({m}); planning on the whole frame"),
+                )),
                 Err(e) => return Err(e),
-            },
-            _ => frame,
-        };
+            }
+        }
         // A camera looking at the support at a slant: plan on the view along the normal.
         let view = match &self.topdown {
             Some(p) => topdown_view(
-                frame,
+                restricted.as_ref().unwrap_or(frame),
                 p,
                 quality.and_then(|q| q.plane_tilt_deg),
                 &mut warnings,
             )?,
             None => None,
         };
-        let real_frame = frame;
-        let frame = view.as_ref().map_or(frame, |v| v.frame());
-        timing.workspace_ms = ms(t0);
+        Ok(Prepared {
+            quality,
+            warnings,
+            detected,
+            restricted,
+            view,
+        })
+    }
+
+    /// The clutter map of a frame's colour image (holes filled first when asked).
+    fn clutter_of(&self, frame: &RgbdFrame) -> Result<ClutterMap> {
+        if self.fill_holes {
+            let (rgb, _) = dispick_core::fill_colour_holes(frame.rgb(), frame.depth())?;
+            self.clutter.clutter_map(&rgb)
+        } else {
+            self.clutter.clutter_map(frame.rgb())
+        }
+    }
+
+    /// Decides on `frame` and returns the decision with its trace.
+    ///
+    /// Errors: [`Error::Implausible`] when the plausibility checks reject the frame, else the
+    /// components' errors.
+    pub fn decide_traced(&mut self, frame: &RgbdFrame) -> Result<(Decision, DecisionTrace)> {
+        let t0 = Instant::now();
+        let seed = mix_seed(self.seed, self.step);
+        self.step += 1;
+        let mut timing = StageTimings::default();
 
         let needs_clutter = self.compute_clutter || self.params.disperse;
-        let clutter_map = if needs_clutter {
-            let t = Instant::now();
-            let m = if self.fill_holes {
-                let (rgb, _) = dispick_core::fill_colour_holes(frame.rgb(), frame.depth())?;
-                self.clutter.clutter_map(&rgb)?
-            } else {
-                self.clutter.clutter_map(frame.rgb())?
-            };
-            timing.clutter_ms = ms(t);
-            Some(Arc::new(m))
-        } else {
-            None
+        // The frame checks and the workspace detection read depth; the clutter map reads colour
+        // (and depth for hole filling) of the same pixels: with the `parallel` feature the two
+        // run side by side. A tilted camera's top-down view replaces the frame, and its clutter
+        // map is then computed after (the early one is dropped).
+        let ((prepared, prep_ms), early) = join(
+            || {
+                let t = Instant::now();
+                let p = self.prepare(frame);
+                (p, ms(t))
+            },
+            || {
+                (cfg!(feature = "parallel") && needs_clutter).then(|| {
+                    let t = Instant::now();
+                    let m = self.clutter_of(frame);
+                    (m, ms(t))
+                })
+            },
+        );
+        let Prepared {
+            quality,
+            mut warnings,
+            detected,
+            restricted,
+            view,
+        } = prepared?;
+        let frame = restricted.as_ref().unwrap_or(frame);
+        let real_frame = frame;
+        let frame = view.as_ref().map_or(frame, |v| v.frame());
+        timing.workspace_ms = prep_ms;
+
+        let clutter_map = match early {
+            Some((m, t)) if view.is_none() => {
+                timing.clutter_ms = t;
+                Some(Arc::new(m?))
+            }
+            _ if needs_clutter => {
+                let t = Instant::now();
+                let m = self.clutter_of(frame)?;
+                timing.clutter_ms = ms(t);
+                Some(Arc::new(m))
+            }
+            _ => None,
         };
         let global = match (&clutter_map, frame.workspace()) {
             (Some(m), Some(ws)) => Some(m.global_in(ws)?),
@@ -951,5 +994,29 @@ impl Policy for Picker {
             }
         }
         self.pending_grasp = None;
+    }
+}
+
+/// What [`Picker::prepare`] found out about a frame.
+struct Prepared {
+    quality: Option<FrameQuality>,
+    warnings: Vec<Warning>,
+    detected: Option<DetectedWorkspace>,
+    /// The frame with its detected workspace (`None`: the input frame as it came).
+    restricted: Option<RgbdFrame>,
+    view: Option<TopDownView>,
+}
+
+/// Both closures, on the rayon pool side by side with the `parallel` feature, one after the
+/// other without it.
+fn join<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let ra = a();
+        (ra, b())
     }
 }

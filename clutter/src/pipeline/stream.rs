@@ -175,7 +175,7 @@ pub(super) fn bands(
     #[cfg(feature = "parallel")]
     if par {
         use rayon::prelude::*;
-        let n = rayon::current_num_threads().max(1) * 2;
+        let n = rayon::current_num_threads().max(1);
         let band = h.div_ceil(n).max(16);
         out.par_chunks_mut(band * w)
             .enumerate()
