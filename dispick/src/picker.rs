@@ -159,6 +159,10 @@ pub struct Picker {
     robot: Option<crate::robot::RobotCell>,
     fill_holes: bool,
     topdown: Option<TopDownParams>,
+    /// The last frame was planned on a top-down view (a tilted camera): with the `parallel`
+    /// feature the clutter map is then not computed early on the camera frame (it would be
+    /// dropped for the view's, a waste of a thread and of memory on large frames).
+    last_on_view: bool,
     seed: u64,
     step: u64,
     consecutive_failures: usize,
@@ -332,6 +336,7 @@ impl PickerBuilder {
             robot: self.robot,
             fill_holes: self.fill_holes,
             topdown: self.topdown,
+            last_on_view: false,
             seed: self.seed,
             step: 0,
             consecutive_failures: 0,
@@ -556,7 +561,8 @@ impl Picker {
         // The frame checks and the workspace detection read depth; the clutter map reads colour
         // (and depth for hole filling) of the same pixels: with the `parallel` feature the two
         // run side by side. A tilted camera's top-down view replaces the frame, and its clutter
-        // map is then computed after (the early one is dropped).
+        // map is then computed after (the early one is dropped; after a frame planned on a view
+        // the early map is not started).
         let ((prepared, prep_ms), early) = join(
             || {
                 let t = Instant::now();
@@ -564,7 +570,7 @@ impl Picker {
                 (p, ms(t))
             },
             || {
-                (cfg!(feature = "parallel") && needs_clutter).then(|| {
+                (cfg!(feature = "parallel") && needs_clutter && !self.last_on_view).then(|| {
                     let t = Instant::now();
                     let m = self.clutter_of(frame);
                     (m, ms(t))
@@ -578,6 +584,7 @@ impl Picker {
             restricted,
             view,
         } = prepared?;
+        self.last_on_view = view.is_some();
         let frame = restricted.as_ref().unwrap_or(frame);
         let real_frame = frame;
         let frame = view.as_ref().map_or(frame, |v| v.frame());
