@@ -41,11 +41,12 @@ fn scene(w: u32, h: u32) -> RgbImage {
     img
 }
 
-fn fc(c: &mut Criterion) {
+/// Both frame sizes with one model, in the group `name`.
+fn sizes(c: &mut Criterion, name: &str, parallel: bool) {
     let model = FeatureCongestion::new(FcParams::default())
         .expect("default parameters")
-        .with_parallel(false);
-    let mut g = c.benchmark_group("fc");
+        .with_parallel(parallel);
+    let mut g = c.benchmark_group(name);
     g.sample_size(30);
     for (w, h) in [(640u32, 480u32), (320, 240)] {
         let img = scene(w, h);
@@ -58,24 +59,19 @@ fn fc(c: &mut Criterion) {
     g.finish();
 }
 
+fn fc(c: &mut Criterion) {
+    sizes(c, "fc", false);
+}
+
 /// With `--features parallel`: the same frames with the rows and bands on the rayon pool
 /// (`RAYON_NUM_THREADS` threads): `cargo bench -p dispick-clutter --features parallel`.
 #[cfg(feature = "parallel")]
 fn fc_parallel(c: &mut Criterion) {
-    let model = FeatureCongestion::new(FcParams::default())
-        .expect("default parameters")
-        .with_parallel(true);
-    let mut g = c.benchmark_group(format!("fc_parallel_{}t", rayon::current_num_threads()));
-    g.sample_size(30);
-    for (w, h) in [(640u32, 480u32), (320, 240)] {
-        let img = scene(w, h);
-        let mut ws = FcWorkspace::new();
-        model.compute(&img, &mut ws).expect("first frame");
-        g.bench_function(format!("{w}x{h}"), |b| {
-            b.iter(|| black_box(model.compute(black_box(&img), &mut ws).expect("frame")))
-        });
-    }
-    g.finish();
+    sizes(
+        c,
+        &format!("fc_parallel_{}t", rayon::current_num_threads()),
+        true,
+    );
 }
 
 #[cfg(not(feature = "parallel"))]

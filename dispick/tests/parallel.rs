@@ -6,29 +6,19 @@
 use dispick::core::*;
 use dispick::{Picker, Variant};
 
-const W: u32 = 160;
-const H: u32 = 120;
+mod common;
 
 /// A table 0.6 m below the camera with four textured boxes, one of them touching another.
 fn frame() -> RgbdFrame {
-    let k = CameraIntrinsics::new(150.0, 150.0, 79.5, 59.5, W, H).unwrap();
-    let mut z = vec![0.6f32; (W * H) as usize];
-    for (u0, v0, u1, v1, t) in [
-        (30, 30, 55, 70, 0.05),
-        (55, 35, 75, 60, 0.04),
-        (90, 40, 110, 60, 0.04),
-        (110, 70, 140, 95, 0.03),
-    ] {
-        for v in v0..v1 {
-            for u in u0..u1 {
-                z[(v * W + u) as usize] = 0.6 - t;
-            }
-        }
-    }
-    let rgb = RgbImage::from_fn(W, H, |u, v| {
-        image::Rgb([((u * 7) % 256) as u8, ((v * 5 + u) % 256) as u8, 90])
-    });
-    RgbdFrame::new(rgb, DepthImage::from_metres(W, H, z).unwrap(), k).unwrap()
+    common::boxes_frame(
+        &[
+            (30, 30, 55, 70, 0.05),
+            (55, 35, 75, 60, 0.04),
+            (90, 40, 110, 60, 0.04),
+            (110, 70, 140, 95, 0.03),
+        ],
+        |u, v| [((u * 7) % 256) as u8, ((v * 5 + u) % 256) as u8, 90],
+    )
 }
 
 fn decide_on(threads: usize, variant: Variant) -> (serde_json::Value, serde_json::Value) {

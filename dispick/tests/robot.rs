@@ -7,26 +7,18 @@ use dispick::robot_kinematics::{UrMotionModel, top_down_rotation};
 use dispick::{Picker, PolicyParams, Variant};
 use nalgebra::{Isometry3, Translation3};
 
-const W: u32 = 160;
-const H: u32 = 120;
+mod common;
 
 /// A top-down view of a table 0.6 m below the camera with three boxes.
 fn frame() -> RgbdFrame {
-    let k = CameraIntrinsics::new(150.0, 150.0, 79.5, 59.5, W, H).unwrap();
-    let mut z = vec![0.6f32; (W * H) as usize];
-    for (u0, v0, u1, v1, t) in [
-        (30, 30, 55, 70, 0.05),
-        (80, 40, 100, 60, 0.04),
-        (110, 70, 140, 95, 0.03),
-    ] {
-        for v in v0..v1 {
-            for u in u0..u1 {
-                z[(v * W + u) as usize] = 0.6 - t;
-            }
-        }
-    }
-    let rgb = RgbImage::from_fn(W, H, |u, v| image::Rgb([(u * 3) as u8, (v * 2) as u8, 90]));
-    RgbdFrame::new(rgb, DepthImage::from_metres(W, H, z).unwrap(), k).unwrap()
+    common::boxes_frame(
+        &[
+            (30, 30, 55, 70, 0.05),
+            (80, 40, 100, 60, 0.04),
+            (110, 70, 140, 95, 0.03),
+        ],
+        |u, v| [(u * 3) as u8, (v * 2) as u8, 90],
+    )
 }
 
 /// A camera `x_m` in front of the base, 0.6 m above the table (the base stands on it), looking
