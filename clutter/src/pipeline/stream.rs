@@ -162,8 +162,10 @@ pub(super) struct Rings {
 }
 
 /// Runs `f(first_row, rows_of_out, rings)` over bands of output rows.  Sequentially one band
-/// covers the map and uses `rings`; with the `parallel` feature bands run in parallel with their own rings.
-/// Every output row is computed the same way in both cases, so the output is identical.
+/// covers the map and uses `rings`; with the `parallel` feature one band per thread runs in
+/// parallel with its own rings (one per thread, not more: every band boundary recomputes the
+/// column passes' halo, 38 rows of the orientation cascade at each level). Every output row is
+/// computed the same way in both cases, so the output is identical.
 pub(super) fn bands(
     par: bool,
     out: &mut [f32],
