@@ -2,11 +2,14 @@
 //! and the full decision with `--workspace auto` (the default of `dispick plan`), single thread.
 //!
 //! Frames: every frame of `../shared/data/rgbd` of 640×480 and the 516×386 PhoXi bins (skipped
-//! when `../shared` is absent); file loading excluded.
+//! when `../shared` is absent); file loading excluded. The top-down view's render
+//! (`topdown/render/{name}`) runs on the tilted frames (support tilted more than
+//! [`TopDownParams::min_tilt_deg`]), the 1280×720 one included, with their detected workspace.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use dispick::core::{
-    PlausibilityParams, RgbdFrame, WorkspaceDetectParams, assess_frame, detect_workspace,
+    PlausibilityParams, RgbdFrame, TopDownParams, TopDownView, WorkspaceDetectParams, assess_frame,
+    detect_workspace, plane_tilt_deg,
 };
 use dispick::robot::{CameraMount, DEFAULT_JOINTS, RobotCell, ur_model};
 use dispick::{Picker, Variant};
@@ -41,6 +44,32 @@ fn stages(c: &mut Criterion) {
                 |f| black_box(f.support().map(|s| s.depth().len())),
                 BatchSize::LargeInput,
             )
+        });
+    }
+    g.finish();
+}
+
+fn topdown(c: &mut Criterion) {
+    let params = TopDownParams::default();
+    let mut g = c.benchmark_group("topdown");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    for (name, frame) in dispick_benches::shared_frames() {
+        let Ok((restricted, _)) = frame.with_detected_workspace(&WorkspaceDetectParams::default())
+        else {
+            continue;
+        };
+        let Some(plane) = restricted.support().ok().and_then(|s| s.plane().copied()) else {
+            continue;
+        };
+        if plane_tilt_deg(&plane) <= params.min_tilt_deg {
+            continue;
+        }
+        g.bench_function(format!("render/{name}"), |b| {
+            b.iter(|| {
+                black_box(TopDownView::render(&restricted, &plane, &params).map(|v| v.info()))
+            })
         });
     }
     g.finish();
@@ -94,5 +123,5 @@ fn decisions(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, stages, setup, decisions);
+criterion_group!(benches, stages, topdown, setup, decisions);
 criterion_main!(benches);
