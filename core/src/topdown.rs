@@ -612,16 +612,27 @@ fn flatten_specks(
     }
 }
 
-/// Median of the valid values in each `(2r+1)²` window, at valid pixels only (NaN stays NaN).
+/// Median of the valid values in each `(2r+1)²` window, at valid pixels only (NaN stays NaN):
+/// element `(n − 1) / 2` of the `n` sorted valid values ([`crate::depth::median_in_place`]).
+/// For `r = 2` the windows without a zero go through a selection network
+/// ([`median25_rows`] for those of 25 valid values, [`median25_holes`] for the others), with
+/// the same values: the median is an element of the window, and without NaN and ±0 `<`
+/// orders like [`f32::total_cmp`]. The rest sorts its valid values.
 fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
     if r == 0 {
         return z.to_vec();
     }
     let mut out = z.to_vec();
+    // The pixels done by a network.
+    let mut done = vec![false; w * h];
+    if r == 2 {
+        median25_rows(z, w, h, &mut out, &mut done);
+        median25_holes(z, w, h, &mut out, &mut done);
+    }
     let mut vals = Vec::with_capacity((2 * r + 1) * (2 * r + 1));
     for y in 0..h {
         for x in 0..w {
-            if z[y * w + x].is_nan() {
+            if done[y * w + x] || z[y * w + x].is_nan() {
                 continue;
             }
             vals.clear();
@@ -639,6 +650,264 @@ fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
         }
     }
     out
+}
+
+/// Lanes of the 5×5 median: this many horizontally adjacent output pixels at once.
+const MEDIAN_LANES: usize = 4;
+
+/// One wire of the median network: a value per lane.
+type Lanes = [f32; MEDIAN_LANES];
+
+/// Compare-exchange of two wires, lane by lane: the smaller value to `v[a]` (`minps`/`maxps`
+/// once vectorised; a swap or not, so the values stay those of the window).
+#[inline(always)]
+fn cmp_swap<const N: usize>(v: &mut [Lanes; N], a: usize, b: usize) {
+    let (x, y) = (v[a], v[b]);
+    for k in 0..MEDIAN_LANES {
+        v[a][k] = if y[k] < x[k] { y[k] } else { x[k] };
+        v[b][k] = if y[k] < x[k] { x[k] } else { y[k] };
+    }
+}
+
+/// The network sorting 5 values (9 comparators).
+const SORT5: [(usize, usize); 9] = [
+    (0, 1),
+    (3, 4),
+    (2, 4),
+    (2, 3),
+    (0, 3),
+    (0, 2),
+    (1, 4),
+    (1, 3),
+    (1, 2),
+];
+
+/// Defines [`MEDIAN25`] and [`median25`] from one list of comparators.
+macro_rules! median25_network {
+    ($(($a:literal, $b:literal)),* $(,)?) => {
+        /// Comparators selecting the median (wire 12) of 25 values whose 5 columns are sorted:
+        /// wire `5 r + c` holds the `r`-th smallest value of column `c`. Generated (the test
+        /// `median_network_is_the_generated_one` rebuilds it) from Batcher's odd–even merge
+        /// sort of 32 wires restricted to 25 (the 7 others are +∞ pads: their comparators are
+        /// no-ops), keeping the comparators that reach wire 12, dropping those that never swap
+        /// on column-sorted input, then dropping one at a time (last first) each comparator
+        /// without which wire 12 is still the median of every column-sorted 0–1 input (the
+        /// 0–1 principle holds for selection under a constraint kept by monotone maps).
+        #[cfg_attr(not(test), allow(dead_code))] // Read by the tests.
+        const MEDIAN25: &[(usize, usize)] = &[$(($a, $b)),*];
+
+        /// Applies [`MEDIAN25`] to 25 wires.
+        #[inline(always)]
+        fn median25(v: &mut [Lanes; 25]) {
+            $(cmp_swap(v, $a, $b);)*
+        }
+    };
+}
+
+median25_network!(
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (8, 9),
+    (10, 11),
+    (12, 13),
+    (14, 15),
+    (16, 17),
+    (18, 19),
+    (20, 21),
+    (22, 23),
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (8, 10),
+    (9, 11),
+    (12, 14),
+    (13, 15),
+    (16, 18),
+    (17, 19),
+    (20, 22),
+    (21, 23),
+    (1, 2),
+    (5, 6),
+    (9, 10),
+    (13, 14),
+    (17, 18),
+    (21, 22),
+    (2, 6),
+    (3, 7),
+    (9, 13),
+    (10, 14),
+    (11, 15),
+    (16, 20),
+    (17, 21),
+    (2, 4),
+    (3, 5),
+    (10, 12),
+    (11, 13),
+    (18, 20),
+    (19, 21),
+    (3, 4),
+    (5, 6),
+    (9, 10),
+    (11, 12),
+    (13, 14),
+    (17, 18),
+    (4, 12),
+    (5, 13),
+    (6, 14),
+    (4, 8),
+    (5, 9),
+    (6, 10),
+    (7, 11),
+    (20, 24),
+    (6, 8),
+    (7, 9),
+    (10, 12),
+    (11, 13),
+    (18, 20),
+    (7, 8),
+    (9, 10),
+    (11, 12),
+    (17, 18),
+    (19, 20),
+    (8, 16),
+    (9, 17),
+    (10, 18),
+    (11, 19),
+    (12, 16),
+    (13, 17),
+    (10, 12),
+    (11, 13),
+    (11, 12),
+);
+
+/// The 5×5 medians of [`masked_median`] whose windows hold 25 valid non-zero values, written
+/// to `out` and flagged in `done`: per row, the 5 values of every column are sorted once
+/// ([`SORT5`], shared by the 5 windows holding the column), then [`MEDIAN25`] runs on
+/// [`MEDIAN_LANES`] adjacent windows at once.
+fn median25_rows(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bool]) {
+    const L: usize = MEDIAN_LANES;
+    if w < L + 4 || h < 5 {
+        return;
+    }
+    let ok = |v: f32| !v.is_nan() && v != 0.0;
+    // Sorted columns of the current rows, and which columns hold 5 valid values.
+    let mut cols = vec![0f32; 5 * w];
+    let mut col_ok = vec![false; w];
+    for y in 2..h - 2 {
+        let rows: [&[f32]; 5] = std::array::from_fn(|k| &z[(y + k - 2) * w..(y + k - 1) * w]);
+        let mut x = 0;
+        while x < w {
+            // The last chunk is moved left to end at w − 1.
+            let g = x.min(w - L);
+            let mut c: [Lanes; 5] =
+                std::array::from_fn(|k| rows[k][g..g + L].try_into().expect("L lanes"));
+            for (k, b) in col_ok[g..g + L].iter_mut().enumerate() {
+                *b = c.iter().all(|l| ok(l[k]));
+            }
+            for &(a, b) in &SORT5 {
+                cmp_swap(&mut c, a, b);
+            }
+            for (k, l) in c.iter().enumerate() {
+                cols[k * w + g..k * w + g + L].copy_from_slice(l);
+            }
+            x += L;
+        }
+        let mut x0 = 2;
+        while x0 < w - 2 {
+            // The last group is moved left to end at w − 3 (some lanes are done twice).
+            let g = x0.min(w - 2 - L);
+            let lane_ok: [bool; L] =
+                std::array::from_fn(|k| col_ok[g + k - 2..=g + k + 2].iter().all(|&b| b));
+            if lane_ok.iter().any(|&b| b) {
+                let mut v: [Lanes; 25] = std::array::from_fn(|i| {
+                    let (r, c) = (i / 5, i % 5);
+                    let s = r * w + g + c - 2;
+                    cols[s..s + L].try_into().expect("L lanes")
+                });
+                median25(&mut v);
+                for k in (0..L).filter(|&k| lane_ok[k]) {
+                    out[y * w + g + k] = v[12][k];
+                    done[y * w + g + k] = true;
+                }
+            }
+            x0 += L;
+        }
+    }
+}
+
+/// The 5×5 medians of [`masked_median`] left by [`median25_rows`] (windows with holes or
+/// across the border) whose windows hold no zero, written to `out` and flagged in `done`:
+/// the `n` valid values of a window are padded with `12 − (n − 1) / 2` copies of −∞ and
+/// +∞ for the rest, so that element 12 of the 25 is element `(n − 1) / 2` of the valid ones;
+/// [`MEDIAN_LANES`] windows at once, each column sorted with [`SORT5`], then [`MEDIAN25`].
+fn median25_holes(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bool]) {
+    const L: usize = MEDIAN_LANES;
+    let mut v = [[0f32; L]; 25];
+    let mut batch = [0usize; L];
+    let mut n_batch = 0;
+    let flush = |v: &mut [Lanes; 25], batch: &[usize], out: &mut [f32], done: &mut [bool]| {
+        for c in 0..5 {
+            for &(a, b) in &SORT5 {
+                cmp_swap(v, 5 * a + c, 5 * b + c);
+            }
+        }
+        median25(v);
+        for (k, &i) in batch.iter().enumerate() {
+            out[i] = v[12][k];
+            done[i] = true;
+        }
+    };
+    for i in 0..w * h {
+        if done[i] || z[i].is_nan() {
+            continue;
+        }
+        let (x, y) = (i % w, i / w);
+        let mut win = [f32::NAN; 25];
+        if (2..h.saturating_sub(2)).contains(&y) && (2..w.saturating_sub(2)).contains(&x) {
+            for (r, row) in win.chunks_exact_mut(5).enumerate() {
+                let s = (y + r - 2) * w + x - 2;
+                row.copy_from_slice(&z[s..s + 5]);
+            }
+        } else {
+            for (r, yy) in (y as isize - 2..=y as isize + 2).enumerate() {
+                for (c, xx) in (x as isize - 2..=x as isize + 2).enumerate() {
+                    if (0..h as isize).contains(&yy) && (0..w as isize).contains(&xx) {
+                        win[5 * r + c] = z[yy as usize * w + xx as usize];
+                    }
+                }
+            }
+        }
+        // −0 and +0 are equal for `<`, not for `total_cmp`: left to the sort.
+        if win.contains(&0.0) {
+            continue;
+        }
+        let n = win.iter().filter(|q| !q.is_nan()).count();
+        let low = 12 - (n - 1) / 2;
+        let mut missing = 0;
+        for (s, &q) in win.iter().enumerate() {
+            let hole = q.is_nan();
+            v[s][n_batch] = if !hole {
+                q
+            } else if missing < low {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            };
+            missing += usize::from(hole);
+        }
+        batch[n_batch] = i;
+        n_batch += 1;
+        if n_batch == L {
+            flush(&mut v, &batch, out, done);
+            n_batch = 0;
+        }
+    }
+    if n_batch > 0 {
+        flush(&mut v, &batch[..n_batch], out, done);
+    }
 }
 
 /// The buffers [`raster`] draws into.
@@ -934,5 +1203,179 @@ mod tests {
             TopDownView::render(&frame, &plane, &params),
             Err(Error::EmptyScene(_))
         ));
+    }
+
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The median filter as it was: sort the valid values of every window.
+    fn masked_median_by_sorting(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+        let mut out = z.to_vec();
+        let mut vals = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                if z[y * w + x].is_nan() {
+                    continue;
+                }
+                vals.clear();
+                for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+                    for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+                        let v = z[yy * w + xx];
+                        if !v.is_nan() {
+                            vals.push(v);
+                        }
+                    }
+                }
+                if let Some(m) = crate::depth::median_in_place(&mut vals) {
+                    out[y * w + x] = m;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_median_networks_give_the_sorted_median() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..60 {
+            let (w, h) = (rng.gen_range(1..40usize), rng.gen_range(1..30usize));
+            let holes = [0.0, 0.02, 0.2, 0.6][case % 4];
+            // Few distinct values (ties), the odd zero of either sign and infinity.
+            let z: Vec<f32> = (0..w * h)
+                .map(|_| {
+                    let t: f64 = rng.r#gen();
+                    if t < holes {
+                        f32::NAN
+                    } else if t < holes + 0.003 {
+                        [0.0, -0.0, f32::INFINITY][rng.gen_range(0..3)]
+                    } else {
+                        1.0 + 0.01 * rng.gen_range(0..40) as f32
+                    }
+                })
+                .collect();
+            for r in [0, 1, 2, 3] {
+                let (a, b) = (
+                    masked_median(&z, w, h, r),
+                    masked_median_by_sorting(&z, w, h, r),
+                );
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{w}x{h}, holes {holes}, r {r}");
+            }
+        }
+    }
+
+    /// Bit-parallel 0–1 inputs of 25 wires whose 5 columns are sorted (wire 5 r + c: row r of
+    /// column c), every combination of the number of ones per column (6⁵), and wire 12's
+    /// expected value (1 when at least 13 of the 25 are 1).
+    fn column_sorted_inputs() -> (Vec<Vec<u64>>, Vec<u64>) {
+        let n = 6usize.pow(5);
+        let words = n.div_ceil(64);
+        let mut wires = vec![vec![0u64; words]; 25];
+        let mut median = vec![0u64; words];
+        for bit in 0..n {
+            let ones: [usize; 5] = std::array::from_fn(|c| bit / 6usize.pow(c as u32) % 6);
+            for (c, &o) in ones.iter().enumerate() {
+                for r in 5 - o..5 {
+                    wires[5 * r + c][bit / 64] |= 1 << (bit % 64);
+                }
+            }
+            if ones.iter().sum::<usize>() >= 13 {
+                median[bit / 64] |= 1 << (bit % 64);
+            }
+        }
+        (wires, median)
+    }
+
+    fn run_01(net: &[(usize, usize)], wires: &[Vec<u64>]) -> Vec<Vec<u64>> {
+        let mut v = wires.to_vec();
+        for &(a, b) in net {
+            for k in 0..v[a].len() {
+                let (x, y) = (v[a][k], v[b][k]);
+                (v[a][k], v[b][k]) = (x & y, x | y);
+            }
+        }
+        v
+    }
+
+    /// The comparators of `net` that wire 12 depends on.
+    fn cone_of_12(net: &[(usize, usize)]) -> Vec<(usize, usize)> {
+        let mut need = [false; 25];
+        need[12] = true;
+        let mut keep = Vec::new();
+        for &(a, b) in net.iter().rev() {
+            if need[a] || need[b] {
+                keep.push((a, b));
+                (need[a], need[b]) = (true, true);
+            }
+        }
+        keep.reverse();
+        keep
+    }
+
+    /// `net` without the comparators that never swap on `wires`.
+    fn swapping(net: &[(usize, usize)], wires: &[Vec<u64>]) -> Vec<(usize, usize)> {
+        let mut v = wires.to_vec();
+        let mut keep = Vec::new();
+        for &(a, b) in net {
+            if v[a].iter().zip(&v[b]).any(|(x, y)| x & !y != 0) {
+                keep.push((a, b));
+            }
+            for k in 0..v[a].len() {
+                let (x, y) = (v[a][k], v[b][k]);
+                (v[a][k], v[b][k]) = (x & y, x | y);
+            }
+        }
+        keep
+    }
+
+    #[test]
+    fn median_network_is_the_generated_one() {
+        // Batcher's odd–even merge sort of 32 wires (Knuth, TAOCP 5.3.4, algorithm M).
+        let mut batcher = Vec::new();
+        let n = 32;
+        let mut p = 1;
+        while p < n {
+            let mut k = p;
+            while k >= 1 {
+                for j in (k % p..n - k).step_by(2 * k) {
+                    for i in 0..k.min(n - j - k) {
+                        if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                            batcher.push((i + j, i + j + k));
+                        }
+                    }
+                }
+                k /= 2;
+            }
+            p *= 2;
+        }
+        assert_eq!(batcher.len(), 191);
+        let net: Vec<_> = batcher.into_iter().filter(|&(_, b)| b < 25).collect();
+        let (wires, median) = column_sorted_inputs();
+        let selects = |net: &[(usize, usize)]| run_01(net, &wires)[12] == median;
+        let mut cur = cone_of_12(&swapping(&cone_of_12(&net), &wires));
+        assert!(selects(&cur));
+        'shrink: loop {
+            for i in (0..cur.len()).rev() {
+                let mut t = cur.clone();
+                t.remove(i);
+                if selects(&t) {
+                    cur = cone_of_12(&swapping(&t, &wires));
+                    continue 'shrink;
+                }
+            }
+            break;
+        }
+        assert_eq!(cur, MEDIAN25);
+        assert!(selects(MEDIAN25));
+        // SORT5 sorts every 0–1 input.
+        for m in 0..32u32 {
+            let mut v: [u32; 5] = std::array::from_fn(|i| (m >> i) & 1);
+            for &(a, b) in &SORT5 {
+                if v[a] > v[b] {
+                    v.swap(a, b);
+                }
+            }
+            assert!(v.is_sorted(), "{m:05b}");
+        }
     }
 }
