@@ -15,6 +15,15 @@
 //! into the virtual image (vertex colours interpolated); a triangle whose camera-z spread exceeds
 //! [`TopDownParams::max_jump_m`] + [`TopDownParams::max_jump_rel`] · z spans a depth
 //! discontinuity and is dropped. Only points within the height band above the support are drawn.
+//! Each view pixel then takes the mean camera-z of its samples within
+//! [`TopDownParams::surface_band_m`] of the nearest one, and a median filter over the valid
+//! depth.
+//!
+//! Cost (single thread; measured figures in `docs/PERFORMANCE.md`): the vertices are kept as
+//! `f32` view coordinates (12 bytes a real pixel); a vectorised pass per row picks the
+//! triangles whose box holds a pixel centre (most are smaller than a view pixel and hold
+//! none); the second pass (the mean) runs over the fragments recorded by the first instead of
+//! rasterising again; the 5×5 median is a selection network run on several windows at once.
 
 use crate::camera::CameraIntrinsics;
 use crate::depth::DepthImage;
@@ -216,29 +225,36 @@ impl TopDownView {
         let k = *frame.intrinsics();
         let (w, h) = (frame.width() as usize, frame.height() as usize);
         let depth = frame.depth().data();
-        // Real-camera points in the band, their workspace flag.
-        let mut pts: Vec<Option<Point3<f64>>> = vec![None; w * h];
+        let ws = workspace_flags(frame);
+        // The real-camera point of a pixel (`None` without depth or outside the height band)
+        // and its height above the support. Computed twice (below and in the projection pass)
+        // rather than stored: the same arithmetic, so the same numbers.
+        let ray_x: Vec<f64> = (0..w).map(|u| (u as f64 - k.cx) / k.fx).collect();
+        let ray_y: Vec<f64> = (0..h).map(|v| (v as f64 - k.cy) / k.fy).collect();
+        let point = |u: usize, v: usize, z: f32| -> Option<(Point3<f64>, f64)> {
+            let z = f64::from(z);
+            if !z.is_finite() || z <= 0.0 {
+                return None;
+            }
+            let p = Point3::new(ray_x[u] * z, ray_y[v] * z, z);
+            let ht = plane.signed_distance(&p);
+            if ht < params.min_height_m || ht > params.max_height_m {
+                return None;
+            }
+            Some((p, ht))
+        };
+        // The workspace points in the band: their count, mean camera-z and mean foot on the
+        // support.
         let (mut n_ok, mut z_sum) = (0usize, 0.0f64);
         let mut foot = Vector3::zeros();
         for v in 0..h {
             for u in 0..w {
-                let z = f64::from(depth[v * w + u]);
-                if !z.is_finite() || z <= 0.0 {
+                if !ws[v * w + u] {
                     continue;
                 }
-                let p = Point3::new(
-                    (u as f64 - k.cx) / k.fx * z,
-                    (v as f64 - k.cy) / k.fy * z,
-                    z,
-                );
-                let ht = plane.signed_distance(&p);
-                if ht < params.min_height_m || ht > params.max_height_m {
-                    continue;
-                }
-                pts[v * w + u] = Some(p);
-                if frame.in_workspace(u as u32, v as u32) {
+                if let Some((p, ht)) = point(u, v, depth[v * w + u]) {
                     n_ok += 1;
-                    z_sum += z;
+                    z_sum += p.z;
                     foot += p.coords - n * ht;
                 }
             }
@@ -269,19 +285,33 @@ impl TopDownView {
         let to_virtual = to_camera.inverse();
         // Pixel size at the support = the real pixel size at the workspace's mean depth.
         let mut f = distance * k.mean_focal() / z_mean;
-        let vpts: Vec<Option<Point3<f64>>> =
-            pts.into_iter().map(|p| p.map(|p| to_virtual * p)).collect();
+        // Every band point in front of the virtual camera: its projection without the
+        // intrinsics (x/z, y/z, virtual camera coordinates) and its camera-z, as f32 (NaN for
+        // the others); and the bounds of the workspace points' projections (f64).
+        let (mut vx, mut vy, mut vz) = (
+            vec![f32::NAN; w * h],
+            vec![f32::NAN; w * h],
+            vec![f32::NAN; w * h],
+        );
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for (i, p) in vpts.iter().enumerate() {
-            if let Some(p) = p
-                && p.z > 1e-6
-                && frame.in_workspace((i % w) as u32, (i / w) as u32)
-            {
+        for v in 0..h {
+            for u in 0..w {
+                let i = v * w + u;
+                let Some((p, _)) = point(u, v, depth[i]) else {
+                    continue;
+                };
+                let p = to_virtual * p;
+                if p.z.is_nan() || p.z <= 1e-6 {
+                    continue;
+                }
                 let (a, b) = (p.x / p.z, p.y / p.z);
-                x0 = x0.min(a);
-                x1 = x1.max(a);
-                y0 = y0.min(b);
-                y1 = y1.max(b);
+                (vx[i], vy[i], vz[i]) = (a as f32, b as f32, p.z as f32);
+                if ws[i] {
+                    x0 = x0.min(a);
+                    x1 = x1.max(a);
+                    y0 = y0.min(b);
+                    y1 = y1.max(b);
+                }
             }
         }
         if !(x1 > x0 && y1 > y0) {
@@ -302,79 +332,97 @@ impl TopDownView {
         }
         let kv = CameraIntrinsics::new(f, f, -f * x0, -f * y0, vw, vh)?;
         let (vwu, vhu) = (vw as usize, vh as usize);
-        let mut zbuf = vec![f32::NAN; vwu * vhu];
-        let mut col = vec![[0u8; 3]; vwu * vhu];
-        let mut inws = vec![false; vwu * vhu];
-        let rgb = frame.rgb();
-        let proj = |i: usize| -> Option<(f64, f64, f64)> {
-            vpts[i].and_then(|p| {
-                (p.z > 1e-6).then(|| (kv.fx * p.x / p.z + kv.cx, kv.fy * p.y / p.z + kv.cy, p.z))
-            })
+        // The vertices in virtual pixel coordinates, with their virtual camera-z.
+        for x in &mut vx {
+            *x = (kv.fx * f64::from(*x) + kv.cx) as f32;
+        }
+        for y in &mut vy {
+            *y = (kv.fy * f64::from(*y) + kv.cy) as f32;
+        }
+        let mut r = Raster {
+            size: (vwu, vhu),
+            depth,
+            rgb: frame.rgb().as_raw(),
+            ws: &ws,
+            vx: &vx,
+            vy: &vy,
+            vz: &vz,
+            jump: (params.max_jump_m, params.max_jump_rel),
+            zbuf: vec![f32::NAN; vwu * vhu],
+            col: vec![[0u8; 3]; vwu * vhu],
+            inws: vec![false; vwu * vhu],
+            frags: Vec::new(),
         };
-        let mut sum = vec![0f64; vwu * vhu];
-        let mut cnt = vec![0u32; vwu * vhu];
-        // Pass 0: nearest surface (z-buffer, colour, workspace); pass 1: mean of the samples
-        // within `surface_band_m` of it.
-        for pass in 0..2 {
-            for v in 0..h.saturating_sub(1) {
-                for u in 0..w.saturating_sub(1) {
-                    let ids = [
-                        v * w + u,
-                        v * w + u + 1,
-                        (v + 1) * w + u,
-                        (v + 1) * w + u + 1,
-                    ];
-                    for tri in [[0usize, 1, 2], [1, 3, 2]] {
-                        let t = tri.map(|j| ids[j]);
-                        let (Some(a), Some(b), Some(c)) = (proj(t[0]), proj(t[1]), proj(t[2]))
-                        else {
-                            continue;
-                        };
-                        let zr = t.map(|i| f64::from(depth[i]));
-                        let (lo, hi) = (zr[0].min(zr[1]).min(zr[2]), zr[0].max(zr[1]).max(zr[2]));
-                        if hi - lo > params.max_jump_m + params.max_jump_rel * lo {
-                            continue;
-                        }
-                        let mut tgt = Target {
-                            size: (vwu, vhu),
-                            zbuf: &mut zbuf,
-                            col: &mut col,
-                            inws: &mut inws,
-                            sum: &mut sum,
-                            cnt: &mut cnt,
-                            band: params.surface_band_m,
-                        };
-                        if pass == 0 {
-                            let ws = t
-                                .iter()
-                                .all(|&i| frame.in_workspace((i % w) as u32, (i / w) as u32));
-                            let cs = t.map(|i| rgb.get_pixel((i % w) as u32, (i / w) as u32).0);
-                            raster([a, b, c], Some((cs, ws)), &mut tgt);
-                        } else {
-                            raster([a, b, c], None, &mut tgt);
-                        }
-                    }
-                }
+        // Pass 0: nearest surface (z-buffer, colour, workspace), recording every covered pixel
+        // (fragment); pass 1 (over the fragments): mean of the samples within
+        // `surface_band_m` of it.
+        // Per pair of rows: which triangles hold a pixel centre in their box (a loop the
+        // compiler vectorises), their list, then those triangles.
+        let mut keep = vec![0u8; 2 * w];
+        let mut list = vec![0u32; 2 * w];
+        let (last_x, last_y) = ((vwu - 1) as f32, (vhu - 1) as f32);
+        for v in 0..h.saturating_sub(1) {
+            let (xt, xb) = (&vx[v * w..(v + 1) * w], &vx[(v + 1) * w..(v + 2) * w]);
+            let (yt, yb) = (&vy[v * w..(v + 1) * w], &vy[(v + 1) * w..(v + 2) * w]);
+            for (u, k) in keep[..2 * (w - 1)].chunks_exact_mut(2).enumerate() {
+                k[0] = u8::from(
+                    has_centre(xt[u], xt[u + 1], xb[u], last_x)
+                        & has_centre(yt[u], yt[u + 1], yb[u], last_y),
+                );
+                k[1] = u8::from(
+                    has_centre(xt[u + 1], xb[u + 1], xb[u], last_x)
+                        & has_centre(yt[u + 1], yb[u + 1], yb[u], last_y),
+                );
+            }
+            let mut n = 0;
+            for (j, &k) in keep[..2 * (w - 1)].iter().enumerate() {
+                list[n] = j as u32;
+                n += usize::from(k);
+            }
+            for &j in &list[..n] {
+                // Triangle (u, u + 1, u + w) of the block at u for even j, else
+                // (u + 1, u + w + 1, u + w).
+                let (i, odd) = (v * w + j as usize / 2, j as usize % 2);
+                r.triangle([i + odd, i + 1 + odd * w, i + w]);
             }
         }
+        drop((keep, list));
+        let Raster {
+            mut zbuf,
+            col,
+            inws,
+            frags,
+            ..
+        } = r;
+        drop((vx, vy, vz));
+        let mut sum = vec![0f64; vwu * vhu];
+        let mut cnt = vec![0u32; vwu * vhu];
+        for &(i, z) in &frags {
+            let (i, z) = (i as usize, f64::from(z));
+            if z <= f64::from(zbuf[i]) + params.surface_band_m {
+                sum[i] += z;
+                cnt[i] += 1;
+            }
+        }
+        drop(frags);
         for ((z, &s), &c) in zbuf.iter_mut().zip(&sum).zip(&cnt) {
             if c > 0 {
                 *z = (s / f64::from(c)) as f32;
             }
         }
+        drop((sum, cnt));
         let valid = zbuf.iter().filter(|z| !z.is_nan()).count();
         if valid < 3 {
             return Err(Error::EmptyScene(
                 "nothing was drawn in the top-down view".into(),
             ));
         }
-        let img = RgbImage::from_fn(vw, vh, |x, y| {
-            image::Rgb(col[y as usize * vwu + x as usize])
-        });
         let mut zbuf = masked_median(&zbuf, vwu, vhu, params.median_radius as usize);
         let px_area = (distance / f).powi(2);
         flatten_specks(&mut zbuf, (vwu, vhu), distance as f32, params, px_area);
         let dimg = DepthImage::from_metres(vw, vh, zbuf)?;
+        let img = RgbImage::from_raw(vw, vh, col.into_flattened())
+            .ok_or_else(|| Error::SizeMismatch("top-down colour buffer".into()))?;
         let (img, _) = crate::holes::fill_colour_holes(&img, &dimg)?;
         let mask = Mask::new(vw, vh, inws)?;
         let vframe = RgbdFrame::new(img, dimg, kv)?
@@ -910,88 +958,297 @@ fn median25_holes(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bo
     }
 }
 
-/// The buffers [`raster`] draws into.
-struct Target<'a> {
-    size: (usize, usize),
-    zbuf: &'a mut [f32],
-    col: &'a mut [[u8; 3]],
-    inws: &'a mut [bool],
-    sum: &'a mut [f64],
-    cnt: &'a mut [u32],
-    band: f64,
+/// Per real pixel, whether it is in the frame's workspace (row-major; all `true` without one).
+fn workspace_flags(frame: &RgbdFrame) -> std::borrow::Cow<'_, [bool]> {
+    let (w, h) = (frame.width(), frame.height());
+    match frame.workspace() {
+        Some(Workspace::Mask(m)) => std::borrow::Cow::Borrowed(m.data()),
+        _ => std::borrow::Cow::Owned(
+            (0..h)
+                .flat_map(|v| (0..w).map(move |u| (u, v)))
+                .map(|(u, v)| frame.in_workspace(u, v))
+                .collect(),
+        ),
+    }
 }
 
-/// Rasterises one triangle (virtual pixel coordinates and camera-z per vertex): with vertex
-/// colours and workspace flag, into the z-buffer (nearest wins); without, adds its camera-z to
-/// the mean of the pixels whose nearest surface it is within `band` of.
-fn raster(v: [(f64, f64, f64); 3], paint: Option<([[u8; 3]; 3], bool)>, t: &mut Target<'_>) {
-    let (w, h) = t.size;
-    let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[2].0 - v[0].0) * (v[1].1 - v[0].1);
-    if area.abs() < 1e-12 {
-        return;
-    }
-    let lo_x = v
-        .iter()
-        .map(|p| p.0)
-        .fold(f64::MAX, f64::min)
-        .ceil()
-        .max(0.0);
-    let hi_x = v
-        .iter()
-        .map(|p| p.0)
-        .fold(f64::MIN, f64::max)
-        .floor()
-        .min((w - 1) as f64);
-    let lo_y = v
-        .iter()
-        .map(|p| p.1)
-        .fold(f64::MAX, f64::min)
-        .ceil()
-        .max(0.0);
-    let hi_y = v
-        .iter()
-        .map(|p| p.1)
-        .fold(f64::MIN, f64::max)
-        .floor()
-        .min((h - 1) as f64);
-    if lo_x > hi_x || lo_y > hi_y {
-        return;
-    }
-    let eps = -1e-9;
-    for y in lo_y as usize..=hi_y as usize {
-        for x in lo_x as usize..=hi_x as usize {
-            let (px, py) = (x as f64, y as f64);
-            let w0 = ((v[1].0 - px) * (v[2].1 - py) - (v[2].0 - px) * (v[1].1 - py)) / area;
-            let w1 = ((v[2].0 - px) * (v[0].1 - py) - (v[0].0 - px) * (v[2].1 - py)) / area;
-            let w2 = 1.0 - w0 - w1;
-            if w0 < eps || w1 < eps || w2 < eps {
-                continue;
+/// `⌈x⌉` for `0 ≤ x < 2³²` without a libm call (the default x86-64 target has no `roundsd`).
+#[inline]
+fn ceil_u(x: f64) -> usize {
+    let t = x as u32;
+    t as usize + usize::from(f64::from(t) < x)
+}
+
+/// The z-buffer pass of [`TopDownView::render`]: the real frame's data, the view's buffers
+/// and the fragments drawn.
+struct Raster<'a> {
+    /// View width and height, pixels.
+    size: (usize, usize),
+    /// Real camera-z per real pixel (the depth-discontinuity test).
+    depth: &'a [f32],
+    /// Real colour, RGB row-major.
+    rgb: &'a [u8],
+    /// Real workspace flag per pixel.
+    ws: &'a [bool],
+    /// Per real pixel, its point's virtual pixel coordinates and camera-z (NaN when not drawn).
+    vx: &'a [f32],
+    /// See `vx`.
+    vy: &'a [f32],
+    /// See `vx`.
+    vz: &'a [f32],
+    /// [`TopDownParams::max_jump_m`], [`TopDownParams::max_jump_rel`].
+    jump: (f64, f64),
+    zbuf: Vec<f32>,
+    col: Vec<[u8; 3]>,
+    inws: Vec<bool>,
+    /// Every covered pixel of every triangle (view pixel index, camera-z), in drawing order.
+    frags: Vec<(u32, f32)>,
+}
+
+impl Raster<'_> {
+    /// Rasterises the triangle of real pixels `t` (its vertices from `vx`, `vy`, `vz`; not
+    /// drawn when one is NaN) into the z-buffer (nearest wins) with its vertex colours and
+    /// workspace flag (all three vertices in the workspace), recording its fragments. A pixel
+    /// centre is covered when its barycentric coordinates are all ≥ [`EPS`]; a triangle
+    /// spanning a depth discontinuity is skipped. The coordinates are computed in `f64` from
+    /// the `f32` vertices: against `f64` vertices, a centre within float rounding of an edge
+    /// may flip between covered and not.
+    #[inline(always)]
+    fn triangle(&mut self, t: [usize; 3]) {
+        let a = [self.vx[t[0]], self.vy[t[0]], self.vz[t[0]]];
+        let b = [self.vx[t[1]], self.vy[t[1]], self.vz[t[1]]];
+        let c = [self.vx[t[2]], self.vy[t[2]], self.vz[t[2]]];
+        if a[0].is_nan() | b[0].is_nan() | c[0].is_nan() {
+            return;
+        }
+        // The box of pixel centres; most triangles are smaller than a pixel and hold none.
+        let (w, h) = self.size;
+        let Some((lo_x, hi_x)) = centre_range(a[0], b[0], c[0], w) else {
+            return;
+        };
+        let Some((lo_y, hi_y)) = centre_range(a[1], b[1], c[1], h) else {
+            return;
+        };
+        let [z0, z1, z2] = t.map(|i| f64::from(self.depth[i]));
+        let (lo, hi) = (min3(z0, z1, z2), max3(z0, z1, z2));
+        if hi - lo > self.jump.0 + self.jump.1 * lo {
+            return;
+        }
+        let (x0, y0, x1, y1, x2, y2) = (
+            f64::from(a[0]),
+            f64::from(a[1]),
+            f64::from(b[0]),
+            f64::from(b[1]),
+            f64::from(c[0]),
+            f64::from(c[1]),
+        );
+        let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+        if area.abs() < 1e-12 {
+            return;
+        }
+        // Barycentric coordinates at the first pixel centre of the box and their steps along
+        // x and y (affine in the pixel position; w2 = 1 − w0 − w1).
+        let inv = 1.0 / area;
+        let (px, py) = (lo_x as f64, lo_y as f64);
+        let b0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv;
+        let b1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv;
+        let (dx0, dy0) = ((y1 - y2) * inv, (x2 - x1) * inv);
+        let (dx1, dy1) = ((y2 - y0) * inv, (x0 - x2) * inv);
+        let tri = Tri {
+            t,
+            z: [f64::from(a[2]), f64::from(b[2]), f64::from(c[2])],
+            ws: self.ws[t[0]] & self.ws[t[1]] & self.ws[t[2]],
+        };
+        let (n_x, n_y) = (hi_x - lo_x, hi_y - lo_y);
+        if n_x <= 1 && n_y <= 1 {
+            // Up to 2×2 centres (most triangles): the coverage of all four without branches,
+            // then the covered ones.
+            let mut ws = [[0f64; 2]; 4];
+            let mut mask = 0u32;
+            for (k, wk) in ws.iter_mut().enumerate() {
+                let (fx, fy) = ((k & 1) as f64, (k >> 1) as f64);
+                let r0 = b0 + fy * dy0;
+                let r1 = b1 + fy * dy1;
+                let (w0, w1) = (r0 + fx * dx0, r1 + fx * dx1);
+                let w2 = 1.0 - w0 - w1;
+                let inside = (k & 1 <= n_x) & (k >> 1 <= n_y);
+                let out = (w0 < EPS) | (w1 < EPS) | (w2 < EPS);
+                *wk = [w0, w1];
+                mask |= u32::from(inside & !out) << k;
             }
-            let z = w0 * v[0].2 + w1 * v[1].2 + w2 * v[2].2;
-            let i = y * w + x;
-            match paint {
-                Some((c, ws)) => {
-                    if t.zbuf[i].is_nan() || (z as f32) < t.zbuf[i] {
-                        t.zbuf[i] = z as f32;
-                        t.col[i] = std::array::from_fn(|ch| {
-                            (w0 * f64::from(c[0][ch])
-                                + w1 * f64::from(c[1][ch])
-                                + w2 * f64::from(c[2][ch]))
-                            .round()
-                            .clamp(0.0, 255.0) as u8
-                        });
-                        t.inws[i] = ws;
+            while mask != 0 {
+                let k = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let i = (lo_y + (k >> 1)) * w + lo_x + (k & 1);
+                self.draw(&tri, i, ws[k][0], ws[k][1]);
+            }
+            return;
+        }
+        // Larger boxes (often slivers: surfaces seen at a grazing angle) test, per row or per
+        // column (the fewer), only the span where all three coordinates are ≥ EPS (widened by
+        // 1e-6 px for rounding: the test in `sample` decides).
+        let dx = [dx0, dx1, -(dx0 + dx1)];
+        let dy = [dy0, dy1, -(dy0 + dy1)];
+        let at = |fx: usize, fy: usize| {
+            let (fx, fy) = (fx as f64, fy as f64);
+            ((b0 + fy * dy0) + fx * dx0, (b1 + fy * dy1) + fx * dx1)
+        };
+        if n_x >= n_y && !dx.contains(&0.0) {
+            let inv = dx.map(|d| 1.0 / d);
+            for fy in 0..=n_y {
+                let (r0, r1) = at(0, fy);
+                if let Some((a, b)) = span([r0, r1, 1.0 - r0 - r1], dx, inv, n_x) {
+                    for fx in a..=b {
+                        let (w0, w1) = at(fx, fy);
+                        self.sample(&tri, (lo_y + fy) * w + lo_x + fx, w0, w1);
                     }
                 }
-                None => {
-                    if z <= f64::from(t.zbuf[i]) + t.band {
-                        t.sum[i] += z;
-                        t.cnt[i] += 1;
+            }
+        } else if n_y > n_x && !dy.contains(&0.0) {
+            let inv = dy.map(|d| 1.0 / d);
+            for fx in 0..=n_x {
+                let (r0, r1) = at(fx, 0);
+                if let Some((a, b)) = span([r0, r1, 1.0 - r0 - r1], dy, inv, n_y) {
+                    for fy in a..=b {
+                        let (w0, w1) = at(fx, fy);
+                        self.sample(&tri, (lo_y + fy) * w + lo_x + fx, w0, w1);
                     }
+                }
+            }
+        } else {
+            // An edge exactly parallel to the scan direction: every centre of the box.
+            for fy in 0..=n_y {
+                for fx in 0..=n_x {
+                    let (w0, w1) = at(fx, fy);
+                    self.sample(&tri, (lo_y + fy) * w + lo_x + fx, w0, w1);
                 }
             }
         }
     }
+
+    /// Draws view pixel `i` of `tri` when its barycentric coordinates `(w0, w1, 1 − w0 − w1)`
+    /// are all ≥ [`EPS`].
+    #[inline(always)]
+    fn sample(&mut self, tri: &Tri, i: usize, w0: f64, w1: f64) {
+        let w2 = 1.0 - w0 - w1;
+        if (w0 < EPS) | (w1 < EPS) | (w2 < EPS) {
+            return;
+        }
+        self.draw(tri, i, w0, w1);
+    }
+
+    /// Draws view pixel `i` of `tri`, covered with barycentric coordinates
+    /// `(w0, w1, 1 − w0 − w1)`.
+    #[inline(always)]
+    fn draw(&mut self, tri: &Tri, i: usize, w0: f64, w1: f64) {
+        let w2 = 1.0 - w0 - w1;
+        let z = w0 * tri.z[0] + w1 * tri.z[1] + w2 * tri.z[2];
+        self.frags.push((i as u32, z as f32));
+        let zb = self.zbuf[i];
+        if zb.is_nan() || (z as f32) < zb {
+            self.zbuf[i] = z as f32;
+            let [i0, i1, i2] = tri.t.map(|j| 3 * j);
+            let rgb = &self.rgb;
+            let mix = |ch: usize| {
+                round_u8(
+                    w0 * f64::from(rgb[i0 + ch])
+                        + w1 * f64::from(rgb[i1 + ch])
+                        + w2 * f64::from(rgb[i2 + ch]),
+                )
+            };
+            self.col[i] = [mix(0), mix(1), mix(2)];
+            self.inws[i] = tri.ws;
+        }
+    }
+}
+
+/// Lower bound of the barycentric coordinates of a covered pixel centre (a centre on an edge
+/// shared by two triangles is drawn by both).
+const EPS: f64 = -1e-9;
+
+/// What [`Raster::draw`] needs of a triangle: its real pixels, vertex camera-z, workspace.
+struct Tri {
+    t: [usize; 3],
+    z: [f64; 3],
+    ws: bool,
+}
+
+/// The pixel centres `lo..=hi` (`0..n`) between the smallest and the largest of three
+/// coordinates, `None` when there are none.
+#[inline(always)]
+fn centre_range(a: f32, b: f32, c: f32, n: usize) -> Option<(usize, usize)> {
+    let (lo, hi) = (min3(a, b, c), max3(a, b, c));
+    let last = (n - 1) as f32;
+    if !(hi >= 0.0 && lo <= last) {
+        return None;
+    }
+    let (lo, hi) = (ceil_u(f64::from(lo.max(0.0))), hi.min(last) as usize);
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Whether some pixel centre `0..=last` lies between the smallest and the largest of three
+/// coordinates (false when one is NaN); branch-free, for vectorising. The same as
+/// [`centre_range`] being `Some`.
+#[inline(always)]
+fn has_centre(a: f32, b: f32, c: f32, last: f32) -> bool {
+    let lo = min3(a, b, c);
+    let lo = if lo < 0.0 { 0.0 } else { lo };
+    let hi = max3(a, b, c);
+    let hi = if last < hi { last } else { hi };
+    // ⌊hi⌋ for 0 ≤ hi < 2²³: rounded to an integer by the addition, then one less if above.
+    const M: f32 = 8_388_608.0;
+    let r = (hi + M) - M;
+    let fl = if r > hi { r - 1.0 } else { r };
+    !a.is_nan() & !b.is_nan() & !c.is_nan() & (lo <= hi) & (fl >= lo)
+}
+
+/// The steps `a..=b` (of `0..=n`) along a line where the three barycentric coordinates
+/// `r_k + t · d_k` (`d_k ≠ 0`, `inv_k = 1 / d_k`) can all be ≥ [`EPS`], widened by 1e-6;
+/// `None` when there are none.
+#[inline(always)]
+fn span(r: [f64; 3], d: [f64; 3], inv: [f64; 3], n: usize) -> Option<(usize, usize)> {
+    let (mut lo, mut hi) = (0.0f64, n as f64);
+    for k in 0..3 {
+        // r_k + t · d_k ≥ EPS bounds t from below when d_k > 0, else from above.
+        let bound = (EPS - r[k]) * inv[k];
+        let (l, u) = if d[k] > 0.0 {
+            (bound, f64::INFINITY)
+        } else {
+            (f64::NEG_INFINITY, bound)
+        };
+        lo = if l > lo { l } else { lo };
+        hi = if u < hi { u } else { hi };
+    }
+    // (Never NaN: a NaN bound, 0 · ∞, leaves lo and hi as they were.)
+    let (lo, hi) = (lo - 1e-6, hi + 1e-6);
+    if lo > hi {
+        return None;
+    }
+    Some((ceil_u(lo.max(0.0)), hi.min(n as f64) as usize))
+}
+
+/// The smallest of three values (no NaN handling).
+#[inline(always)]
+fn min3<T: PartialOrd>(a: T, b: T, c: T) -> T {
+    let m = if b < a { b } else { a };
+    if c < m { c } else { m }
+}
+
+/// The largest of three values (no NaN handling).
+#[inline(always)]
+fn max3<T: PartialOrd>(a: T, b: T, c: T) -> T {
+    let m = if a < b { b } else { a };
+    if m < c { c } else { m }
+}
+
+/// `x.round().clamp(0.0, 255.0) as u8` without a libm call.
+#[inline]
+fn round_u8(x: f64) -> u8 {
+    let x = if x > 0.0 { x } else { 0.0 };
+    let x = if x < 255.0 { x } else { 255.0 };
+    let t = x as u32;
+    let r = t + u32::from(x - f64::from(t) >= 0.5);
+    r.min(255) as u8
 }
 
 #[cfg(test)]
@@ -1377,5 +1634,127 @@ mod tests {
             }
             assert!(v.is_sorted(), "{m:05b}");
         }
+    }
+
+    #[test]
+    fn triangles_cover_the_centres_of_the_per_pixel_test() {
+        // Triangles of every shape (slivers, edges parallel to an axis, boxes off the view)
+        // against the test of every centre with the barycentric coordinates as they were
+        // computed before (by division), up to centres within rounding of an edge.
+        let (vw, vh) = (24usize, 18usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut covered = 0;
+        for case in 0..4000 {
+            let size = [0.6, 1.5, 4.0, 12.0][case % 4];
+            let (cx, cy) = (rng.gen_range(-3.0..27.0f32), rng.gen_range(-3.0..21.0f32));
+            let mut p: [[f32; 3]; 3] = std::array::from_fn(|_| {
+                [
+                    cx + size * rng.gen_range(-1.0..1.0f32),
+                    cy + size * rng.gen_range(-1.0..1.0f32),
+                    rng.gen_range(2.9..3.1f32),
+                ]
+            });
+            match case % 7 {
+                0 => p[1][1] = p[0][1],
+                1 => p[2][0] = p[1][0],
+                2 => p[2] = [p[0][0].round(), p[0][1].round() + 2.0, p[2][2]],
+                _ => {}
+            }
+            let (depth, rgb, ws) = ([1.0f32; 3], [9u8; 9], [true; 3]);
+            let mut r = Raster {
+                size: (vw, vh),
+                depth: &depth,
+                rgb: &rgb,
+                ws: &ws,
+                vx: &p.map(|q| q[0]),
+                vy: &p.map(|q| q[1]),
+                vz: &p.map(|q| q[2]),
+                jump: (0.01, 0.02),
+                zbuf: vec![f32::NAN; vw * vh],
+                col: vec![[0; 3]; vw * vh],
+                inws: vec![false; vw * vh],
+                frags: Vec::new(),
+            };
+            r.triangle([0, 1, 2]);
+            let mut got: Vec<(u32, f32)> = r.frags.clone();
+            got.sort_by_key(|f| f.0);
+            let v = p.map(|q| q.map(f64::from));
+            let area = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1])
+                - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
+            let mut want = Vec::new();
+            let mut near_edge = Vec::new();
+            if area.abs() >= 1e-12 {
+                for y in 0..vh {
+                    for x in 0..vw {
+                        let (px, py) = (x as f64, y as f64);
+                        let w0 = ((v[1][0] - px) * (v[2][1] - py)
+                            - (v[2][0] - px) * (v[1][1] - py))
+                            / area;
+                        let w1 = ((v[2][0] - px) * (v[0][1] - py)
+                            - (v[0][0] - px) * (v[2][1] - py))
+                            / area;
+                        let w2 = 1.0 - w0 - w1;
+                        let m = w0.min(w1).min(w2);
+                        if (m - EPS).abs() < 1e-12 {
+                            near_edge.push((y * vw + x) as u32);
+                        }
+                        if m >= EPS {
+                            let z = w0 * v[0][2] + w1 * v[1][2] + w2 * v[2][2];
+                            want.push(((y * vw + x) as u32, z as f32));
+                        }
+                    }
+                }
+            }
+            covered += want.len();
+            let strip = |f: &[(u32, f32)]| -> Vec<u32> {
+                f.iter()
+                    .map(|q| q.0)
+                    .filter(|i| !near_edge.contains(i))
+                    .collect()
+            };
+            assert_eq!(strip(&got), strip(&want), "case {case}: {p:?}");
+            for (g, q) in got.iter().zip(&want) {
+                if g.0 == q.0 {
+                    assert!((g.1 - q.1).abs() < 1e-5, "case {case}: {g:?} {q:?}");
+                }
+            }
+            // The pixels drawn are the covered ones, with an interpolated colour.
+            for &(i, z) in &got {
+                assert_eq!(r.zbuf[i as usize], z);
+                assert_eq!(r.col[i as usize], [9; 3]);
+                assert!(r.inws[i as usize]);
+            }
+        }
+        assert!(covered > 20_000, "{covered}");
+    }
+
+    #[test]
+    fn the_vectorised_box_test_agrees_with_the_box() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let pick = |rng: &mut ChaCha8Rng| -> f32 {
+            match rng.gen_range(0..6) {
+                0 => f32::NAN,
+                1 => rng.gen_range(-3..25) as f32,
+                2 => rng.gen_range(-3..25) as f32 + 0.5,
+                _ => rng.gen_range(-3.0..25.0),
+            }
+        };
+        for _ in 0..100_000 {
+            let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+            let n = rng.gen_range(1..23usize);
+            let want =
+                !(a.is_nan() || b.is_nan() || c.is_nan()) && centre_range(a, b, c, n).is_some();
+            assert_eq!(has_centre(a, b, c, (n - 1) as f32), want, "{a} {b} {c} {n}");
+        }
+    }
+
+    #[test]
+    fn colours_round_like_round() {
+        for x in [
+            -1.0, -0.4, 0.0, 0.49, 0.5, 0.51, 1.5, 2.5, 127.49999, 254.5, 255.0, 256.0,
+        ] {
+            assert_eq!(round_u8(x), x.round().clamp(0.0, 255.0) as u8, "{x}");
+        }
+        assert_eq!(round_u8(f64::NAN), 0);
     }
 }
