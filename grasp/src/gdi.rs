@@ -568,6 +568,63 @@ fn wall_slope(row_top: &[f32], lo: usize, hi: usize, z_tip: f32, m_per_px: f64) 
     rise(lo + k).min(rise(hi - k)) / probe
 }
 
+/// Reusable buffers of [`connected_rise`].
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RiseScratch {
+    seen: Vec<bool>,
+    stack: Vec<(i32, i32)>,
+}
+
+/// How far the surface connected to the grasped one rises above it (m, ≥ 0): a 4-connected
+/// walk from pixel (u, v) over the pixels within `radius_px` of it whose surface lies no more
+/// than `band` below `z_s` (camera-z of the grasped surface), returning `z_s` minus the
+/// highest surface met. Missing depth and the image border end the walk. An object resting on
+/// the grasped one, or leaning on it, is connected to it this way and higher; a neighbour
+/// with a gap down to a lower surface in between is not.
+pub(crate) fn connected_rise(
+    depth: &DepthImage,
+    (u, v): (i64, i64),
+    z_s: f32,
+    band: f32,
+    radius_px: usize,
+    s: &mut RiseScratch,
+) -> f32 {
+    let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
+    if !z_s.is_finite() || u < 0 || v < 0 || u >= w || v >= h {
+        return 0.0;
+    }
+    let r = radius_px.min(2048) as i64;
+    let side = (2 * r + 1) as usize;
+    s.seen.clear();
+    s.seen.resize(side * side, false);
+    s.stack.clear();
+    let at = |a: i64, b: i64| ((b - v + r) as usize) * side + (a - u + r) as usize;
+    let limit = z_s + band;
+    s.seen[at(u, v)] = true;
+    s.stack.push((u as i32, v as i32));
+    let mut top = z_s;
+    while let Some((a, b)) = s.stack.pop() {
+        let (a, b) = (i64::from(a), i64::from(b));
+        for (na, nb) in [(a + 1, b), (a - 1, b), (a, b + 1), (a, b - 1)] {
+            if na < 0 || nb < 0 || na >= w || nb >= h || (na - u).pow(2) + (nb - v).pow(2) > r * r {
+                continue;
+            }
+            let i = at(na, nb);
+            if s.seen[i] {
+                continue;
+            }
+            s.seen[i] = true;
+            let z = depth.at_i(na, nb);
+            // NaN fails the test: missing depth ends the walk.
+            if z <= limit {
+                top = top.min(z);
+                s.stack.push((na as i32, nb as i32));
+            }
+        }
+    }
+    (z_s - top).max(0.0)
+}
+
 /// A rise of more than this between neighbouring pixels (m) separates two objects.
 const RISE_M: f32 = 0.015;
 
@@ -761,5 +818,50 @@ mod tests {
         assert_eq!(centre_depth(&d, 2, 2, 1), Some(0.5));
         assert_eq!(centre_depth(&d, 2, 2, 0), Some(0.1));
         assert_eq!(centre_depth(&d, -5, -5, 1), None);
+    }
+
+    /// Table at 0.70 m; a box top at 0.65 m over x 10..30; a slab at 0.62 m resting on it over
+    /// x 28..36; a tall object at 0.55 m over x 40..48 with table between.
+    fn stacked() -> DepthImage {
+        let (w, h) = (60u32, 20u32);
+        let z = (0..w * h)
+            .map(|i| match i % w {
+                10..=27 => 0.65,
+                28..=36 => 0.62,
+                40..=48 => 0.55,
+                _ => 0.70,
+            })
+            .collect();
+        DepthImage::from_metres(w, h, z).unwrap()
+    }
+
+    #[test]
+    fn connected_rise_sees_what_rests_on_the_surface_only() {
+        let d = stacked();
+        let mut s = RiseScratch::default();
+        // From the box: the slab resting on it is 3 cm higher; the tall object beyond the
+        // table gap is not connected.
+        let r = connected_rise(&d, (15, 10), 0.65, 0.005, 40, &mut s);
+        assert!((r - 0.03).abs() < 1e-6, "{r}");
+        // Out of reach within a small radius.
+        assert_eq!(connected_rise(&d, (15, 10), 0.65, 0.005, 5, &mut s), 0.0);
+        // From the slab (the top of its pile) nothing is higher.
+        assert_eq!(connected_rise(&d, (32, 10), 0.62, 0.005, 40, &mut s), 0.0);
+        // A band reaching the table connects the tall object too.
+        let r = connected_rise(&d, (15, 10), 0.65, 0.06, 40, &mut s);
+        assert!((r - 0.10).abs() < 1e-6, "{r}");
+        // A missing pixel row between box and slab ends the walk.
+        let mut z = d.data().to_vec();
+        for v in 0..20 {
+            z[v * 60 + 27] = f32::NAN;
+        }
+        let d = DepthImage::from_metres(60, 20, z).unwrap();
+        assert_eq!(connected_rise(&d, (15, 10), 0.65, 0.005, 40, &mut s), 0.0);
+        // Off the image or without a surface: nothing.
+        assert_eq!(connected_rise(&d, (-1, 10), 0.65, 0.005, 40, &mut s), 0.0);
+        assert_eq!(
+            connected_rise(&d, (15, 10), f32::NAN, 0.005, 40, &mut s),
+            0.0
+        );
     }
 }

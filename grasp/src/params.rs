@@ -178,8 +178,10 @@ pub struct FittedScreen {
     /// (a sponge resting on a box, a box on a can) that fingertips at the default depth would
     /// close on as well — a multi-pick. The fingertips then stop `lower_margin_m` above that
     /// lower surface, so the plates close on the top object alone, when they still reach
-    /// `min_grasp_depth_m` below its surface (m; 0 = off). Steps at the run's ends onto the
-    /// table never count: the table lies below fingertip level, outside the run.
+    /// `min_grasp_depth_m` below its surface; when they do not (the top object is too thin),
+    /// the grasp ranks after every grasp that passes the side tests and is not deepened (m;
+    /// 0 = off). Steps at the run's ends onto the table never count: the table lies below
+    /// fingertip level, outside the run.
     #[serde(default = "default_lower_step")]
     pub lower_step_m: f64,
     /// See `lower_step_m`: how far above the lower object's surface the fingertips stop (m).
@@ -188,6 +190,42 @@ pub struct FittedScreen {
     /// See `lower_step_m`: the shallowest grasp taken, below the grasped surface (m).
     #[serde(default = "default_min_grasp_depth")]
     pub min_grasp_depth_m: f64,
+    /// Top of the pile first: among the first `rise_checks` candidates that pass the side
+    /// tests, those whose grasped surface is connected — without a gap down to a lower surface,
+    /// within `rise_radius_m` of the centre — to a surface more than this higher go after
+    /// the others (m; 0 = off). Such a surface is most often an object resting or leaning on
+    /// the target, which the lift takes along — a multi-pick — or which tips into the plates.
+    /// Grasping the higher object first takes the pile apart from the top. Off by default:
+    /// at 0.015 m it cut slips in the lift by a third but added as many descent collisions on
+    /// neighbours, and multi-picks did not fall measurably (docs/EXPERIMENTS.md).
+    #[serde(default = "default_max_rise")]
+    pub max_rise_m: f64,
+    /// See `max_rise_m`: how far from the centre the connected surface is followed (m).
+    #[serde(default = "default_rise_radius")]
+    pub rise_radius_m: f64,
+    /// See `max_rise_m`: the connected surface may dip this far below the grasped one (the
+    /// depth noise and a slightly curved top; m).
+    #[serde(default = "default_rise_band")]
+    pub rise_band_m: f64,
+    /// See `max_rise_m`: how many of the best candidates are checked.
+    #[serde(default = "default_rise_checks")]
+    pub rise_checks: usize,
+}
+
+fn default_max_rise() -> f64 {
+    0.0
+}
+
+fn default_rise_radius() -> f64 {
+    0.10
+}
+
+fn default_rise_band() -> f64 {
+    0.005
+}
+
+fn default_rise_checks() -> usize {
+    12
 }
 
 fn default_lower_step() -> f64 {
@@ -260,6 +298,10 @@ impl Default for FittedScreen {
             lower_step_m: default_lower_step(),
             lower_margin_m: default_lower_margin(),
             min_grasp_depth_m: default_min_grasp_depth(),
+            max_rise_m: default_max_rise(),
+            rise_radius_m: default_rise_radius(),
+            rise_band_m: default_rise_band(),
+            rise_checks: default_rise_checks(),
         }
     }
 }
@@ -281,6 +323,9 @@ impl FittedScreen {
             ("screen.lower_step_m", self.lower_step_m),
             ("screen.lower_margin_m", self.lower_margin_m),
             ("screen.min_grasp_depth_m", self.min_grasp_depth_m),
+            ("screen.max_rise_m", self.max_rise_m),
+            ("screen.rise_radius_m", self.rise_radius_m),
+            ("screen.rise_band_m", self.rise_band_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(ParamError::new(
@@ -288,6 +333,12 @@ impl FittedScreen {
                     format!("must be finite and in [0, 0.5] m, got {v}"),
                 ));
             }
+        }
+        if self.rise_checks > 1000 {
+            return Err(ParamError::new(
+                "screen.rise_checks",
+                format!("must be at most 1000, got {}", self.rise_checks),
+            ));
         }
         if self.refine_angles > 360 {
             return Err(ParamError::new(

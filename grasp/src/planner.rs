@@ -2,7 +2,8 @@
 
 use crate::error::Result;
 use crate::gdi::{
-    FittedGeometry, RectGeometry, RectScore, RectScratch, centre_depth, score_fitted, score_rect,
+    FittedGeometry, RectGeometry, RectScore, RectScratch, RiseScratch, centre_depth,
+    connected_rise, score_fitted, score_rect,
 };
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
 use crate::params::{AngleMode, FittedScreen, GdiParams, Lct, Refinement, Screen};
@@ -75,6 +76,7 @@ pub struct PlanScratch {
     order: Vec<usize>,
     /// Candidates with their (cluster, angle) index and whether their plates meet steep sides.
     ranked: Vec<(GraspCandidate, usize, bool)>,
+    rise: RiseScratch,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -639,7 +641,7 @@ impl GdiPlanner {
                                 p.refinement,
                                 &mut s.rect,
                             )
-                            .map(|r| (r, None)),
+                            .map(|r| (r, None, false)),
                             Some((fg, z_tip, z_palm)) => score_fitted(
                                 frame.depth(),
                                 cu,
@@ -653,7 +655,7 @@ impl GdiPlanner {
                             )
                             .map(|r| {
                                 let Screen::Fitted(f) = &p.screen else {
-                                    return (r, None);
+                                    return (r, None, false);
                                 };
                                 let at = Rect {
                                     centre: (cu, cv),
@@ -661,18 +663,32 @@ impl GdiPlanner {
                                     z_c,
                                     z_tip: *z_tip,
                                 };
-                                if let Some(shallow) =
+                                if let Some((r, d)) =
                                     self.above_lower(frame, at, f, fg, &r, &mut s.rect)
                                 {
-                                    shallow
+                                    (r, d, false)
+                                } else if r.lower_m.is_some() {
+                                    // A lower object inside the run that the fingertips
+                                    // cannot stop above: the plates would close on it too.
+                                    (r, None, true)
                                 } else if r.wall_slope < f.deepen_below_slope {
-                                    self.deepen(frame, support, (iu, iv), at, f, fg, r, &mut s.rect)
+                                    let (r, d) = self.deepen(
+                                        frame,
+                                        support,
+                                        (iu, iv),
+                                        at,
+                                        f,
+                                        fg,
+                                        r,
+                                        &mut s.rect,
+                                    );
+                                    (r, d, false)
                                 } else {
-                                    (r, None)
+                                    (r, None, false)
                                 }
                             }),
                         };
-                        let Some((r, deeper)) = scored else {
+                        let Some((r, deeper, on_lower)) = scored else {
                             rejected += 1;
                             continue;
                         };
@@ -721,7 +737,8 @@ impl GdiPlanner {
                             } else {
                                 REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
                             },
-                            r.wall_slope >= min_wall_slope
+                            !on_lower
+                                && r.wall_slope >= min_wall_slope
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
                         ));
@@ -739,7 +756,12 @@ impl GdiPlanner {
                 .then(a.depth_m.total_cmp(&b.depth_m))
                 .then(ia.cmp(ib))
         });
-        let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|(c, _, _)| c).collect();
+        let out = match &p.screen {
+            Screen::Fitted(f) if f.max_rise_m > 0.0 && f.rise_checks > 0 => {
+                top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise)
+            }
+            _ => s.ranked.drain(..).map(|(c, _, _)| c).collect(),
+        };
 
         let diag = want_diag.then(|| GdiDiagnostics {
             object_mask: mask,
@@ -764,6 +786,44 @@ impl GdiPlanner {
         });
         Ok((out, diag))
     }
+}
+
+/// The ranking `ranked` (best first) with the top of the pile first
+/// ([`FittedScreen::max_rise_m`]): of the first `rise_checks` candidates that pass the side
+/// tests, those with a higher surface connected to theirs move behind every other candidate
+/// that passes them; the order is kept otherwise.
+fn top_of_pile_first(
+    frame: &RgbdFrame,
+    f: &FittedScreen,
+    centre_radius: u32,
+    ranked: &mut Vec<(GraspCandidate, usize, bool)>,
+    s: &mut RiseScratch,
+) -> Vec<GraspCandidate> {
+    let n_ok = ranked.iter().take_while(|(_, _, ok)| *ok).count();
+    let checked = n_ok.min(f.rise_checks);
+    let focal = frame.intrinsics().mean_focal();
+    let mut out = Vec::with_capacity(ranked.len());
+    let mut buried = Vec::new();
+    for (i, (c, _, _)) in ranked.drain(..).enumerate() {
+        if i < checked {
+            let radius = (f.rise_radius_m * focal / c.depth_m).round().max(0.0) as usize;
+            let at = (c.center.u.round() as i64, c.center.v.round() as i64);
+            // The surface under the centre itself (it may have slid off the cluster's).
+            let z_s =
+                centre_depth(frame.depth(), at.0, at.1, centre_radius).unwrap_or(c.depth_m as f32);
+            let rise = connected_rise(frame.depth(), at, z_s, f.rise_band_m as f32, radius, s);
+            if f64::from(rise) > f.max_rise_m {
+                buried.push(c);
+                continue;
+            }
+        }
+        if i == n_ok {
+            out.append(&mut buried);
+        }
+        out.push(c);
+    }
+    out.append(&mut buried);
+    out
 }
 
 /// An all-missing depth image is an error, not an empty scene.
@@ -857,4 +917,85 @@ pub fn support_footprint(frame: &RgbdFrame, band_m: f32, quantile: f64) -> Resul
     let (u0, u1) = q(&mut us);
     let (v0, v1) = q(&mut vs);
     Ok(Workspace::Rect(PixelRect::new(u0, v0, u1, v1)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dispick_core::{CameraIntrinsics, DepthImage, RgbImage};
+
+    /// Table at 0.6 m, a 4 cm tall box over u 100..160 and a slab resting on its right edge
+    /// (6 cm above the table) over u 150..175; f = 300 px.
+    fn box_and_slab() -> RgbdFrame {
+        let (w, h) = (320u32, 240u32);
+        let z = (0..w * h)
+            .map(|i| {
+                let (u, v) = (i % w, i / w);
+                match (u, v) {
+                    (150..175, 95..125) => 0.54,
+                    (100..160, 80..140) => 0.56,
+                    _ => 0.6,
+                }
+            })
+            .collect();
+        let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, w, h).unwrap();
+        RgbdFrame::new(
+            RgbImage::new(w, h),
+            DepthImage::from_metres(w, h, z).unwrap(),
+            k,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_candidate_under_a_resting_object_goes_behind_the_others_that_pass() {
+        let f = box_and_slab();
+        let k = *f.intrinsics();
+        let cand = |u: f64, depth: f64, score: f64| {
+            GraspCandidate::new(&k, Pixel::new(u, 110.0), 0.0, 0.06, 0.02, depth)
+                .unwrap()
+                .with_score(score)
+        };
+        // Best first: the box (under the slab), the slab, a failing candidate, the box again.
+        let ranked = || {
+            vec![
+                (cand(120.0, 0.56, 200.0), 0, true),
+                (cand(162.0, 0.54, 150.0), 1, true),
+                (cand(125.0, 0.56, 190.0), 2, false),
+                (cand(130.0, 0.56, 100.0), 3, false),
+            ]
+        };
+        let screen = FittedScreen {
+            max_rise_m: 0.015,
+            ..FittedScreen::default()
+        };
+        let order = |screen: &FittedScreen| {
+            let mut r = ranked();
+            top_of_pile_first(&f, screen, 1, &mut r, &mut RiseScratch::default())
+                .iter()
+                .map(|c| c.score)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(order(&screen), [150.0, 200.0, 190.0, 100.0]);
+        // Checks only the first `rise_checks` candidates.
+        let one = FittedScreen {
+            rise_checks: 1,
+            ..screen
+        };
+        assert_eq!(order(&one), [150.0, 200.0, 190.0, 100.0]);
+        // A smaller rise than the limit keeps the order.
+        let high = FittedScreen {
+            max_rise_m: 0.025,
+            ..screen
+        };
+        assert_eq!(order(&high), [200.0, 150.0, 190.0, 100.0]);
+        // Failing candidates are never moved ahead of passing ones.
+        let mut r = ranked();
+        r[1].2 = false;
+        let got: Vec<f64> = top_of_pile_first(&f, &screen, 1, &mut r, &mut RiseScratch::default())
+            .iter()
+            .map(|c| c.score)
+            .collect();
+        assert_eq!(got, [200.0, 150.0, 190.0, 100.0]);
+    }
 }

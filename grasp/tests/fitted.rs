@@ -559,3 +559,50 @@ fn parameter_errors_name_the_field() {
         assert!(matches!(&core, dispick_core::Error::InvalidParameter(p) if p.name == field));
     }
 }
+
+#[test]
+fn a_pad_too_thin_to_grasp_above_the_box_below_ranks_last() {
+    // A 1 cm pad on the left end of a 4 cm tall box: closing along the box, fingertips 4 mm
+    // above the box would be only 6 mm into the pad (less than `min_grasp_depth_m`), so the
+    // plates would close on the box too. Those grasps rank after the lone bar's on the right.
+    let f = frame(
+        &[
+            (100, 100, 160, 140, 0.04),
+            (100, 100, 125, 140, 0.05),
+            (220, 80, 240, 160, 0.06),
+        ],
+        &[],
+    );
+    let planner = |lower_step_m: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                lower_step_m,
+                ..FittedScreen::default()
+            }),
+            k_policy: KPolicy::Fixed(3),
+            ..*fitted().params()
+        })
+        .unwrap()
+    };
+    let ctx = PlanContext { k: 3, seed: 5 };
+    let along_from_pad = |c: &GraspCandidate| {
+        (c.depth_m - (TABLE as f64 - 0.05)).abs() < 0.002 && c.angle_rad.cos().abs() > 0.9
+    };
+    let on_bar = |c: &GraspCandidate| c.center.u > 200.0;
+    let on = planner(0.008).plan(&f, &ctx).unwrap();
+    let first = on
+        .iter()
+        .position(along_from_pad)
+        .expect("ranked, not dropped");
+    let last_bar = on.iter().rposition(on_bar).expect("bar grasps");
+    assert!(last_bar < first, "{first} {last_bar}");
+    // ... and never deepened into the box; without the step test the same grasp goes down
+    // past the box's top.
+    assert!(on[first].grasp_depth_m.is_none(), "{:?}", on[first]);
+    let off = planner(0.0).plan(&f, &ctx).unwrap();
+    let same = off
+        .iter()
+        .find(|c| along_from_pad(c))
+        .expect("a grasp along the box");
+    assert!(same.grasp_depth_m.is_some_and(|d| d > 0.03), "{same:?}");
+}
