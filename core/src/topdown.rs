@@ -421,9 +421,10 @@ impl TopDownView {
         let px_area = (distance / f).powi(2);
         flatten_specks(&mut zbuf, (vwu, vhu), distance as f32, params, px_area);
         let dimg = DepthImage::from_metres(vw, vh, zbuf)?;
-        let img = RgbImage::from_raw(vw, vh, col.into_flattened())
+        let mut col = col.into_flattened();
+        fill_colour_holes(&mut col, dimg.data(), vwu, vhu);
+        let img = RgbImage::from_raw(vw, vh, col)
             .ok_or_else(|| Error::SizeMismatch("top-down colour buffer".into()))?;
-        let (img, _) = crate::holes::fill_colour_holes(&img, &dimg)?;
         let mask = Mask::new(vw, vh, inws)?;
         let vframe = RgbdFrame::new(img, dimg, kv)?
             .with_workspace(Workspace::Mask(mask))?
@@ -602,6 +603,34 @@ fn wrap_pi(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     let r = a.rem_euclid(t);
     if r > std::f64::consts::PI { r - t } else { r }
+}
+
+/// [`crate::holes::fill_colour_holes`] in place on the view's colour (RGB row-major, `w`×`h`,
+/// holes where `depth` is NaN): the same breadth-first order, so the same result, without the
+/// copy, the image accessors and the deque.
+fn fill_colour_holes(rgb: &mut [u8], depth: &[f32], w: usize, h: usize) {
+    let mut done: Vec<bool> = depth.iter().map(|z| !z.is_nan()).collect();
+    let mut queue: Vec<u32> = Vec::with_capacity(w * h);
+    queue.extend((0..w * h).filter(|&i| done[i]).map(|i| i as u32));
+    let mut head = 0;
+    while let Some(&i) = queue.get(head) {
+        head += 1;
+        let i = i as usize;
+        let (u, v) = (i % w, i / w);
+        let c = [rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]];
+        for (ok, j) in [
+            (u > 0, i.wrapping_sub(1)),
+            (u + 1 < w, i + 1),
+            (v > 0, i.wrapping_sub(w)),
+            (v + 1 < h, i + w),
+        ] {
+            if ok && !done[j] {
+                done[j] = true;
+                rgb[3 * j..3 * j + 3].copy_from_slice(&c);
+                queue.push(j as u32);
+            }
+        }
+    }
 }
 
 /// Puts raised specks back on the support (see [`TopDownParams::speck_max_height_m`]).
@@ -1633,6 +1662,26 @@ mod tests {
                 }
             }
             assert!(v.is_sorted(), "{m:05b}");
+        }
+    }
+
+    #[test]
+    fn colour_holes_are_filled_like_the_shared_fill() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..20 {
+            let (w, h) = (rng.gen_range(1..30u32), rng.gen_range(1..20u32));
+            let n = (w * h) as usize;
+            let hole = rng.gen_range(0.0..1.0);
+            let z: Vec<f32> = (0..n)
+                .map(|_| if rng.gen_bool(hole) { f32::NAN } else { 0.7 })
+                .collect();
+            let raw: Vec<u8> = (0..3 * n).map(|_| rng.r#gen()).collect();
+            let rgb = RgbImage::from_raw(w, h, raw.clone()).unwrap();
+            let depth = DepthImage::from_metres(w, h, z.clone()).unwrap();
+            let (want, _) = crate::holes::fill_colour_holes(&rgb, &depth).unwrap();
+            let mut got = raw;
+            fill_colour_holes(&mut got, &z, w as usize, h as usize);
+            assert_eq!(got, want.into_raw());
         }
     }
 
