@@ -474,6 +474,19 @@ fn deepening_does_not_take_in_a_touching_neighbour() {
     }
 }
 
+/// The fitted planner looking for three objects, with the stacked-object step `lower_step_m`.
+fn three_objects_with_lower_step(lower_step_m: f64) -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(FittedScreen {
+            lower_step_m,
+            ..FittedScreen::default()
+        }),
+        k_policy: KPolicy::Fixed(3),
+        ..*fitted().params()
+    })
+    .unwrap()
+}
+
 #[test]
 fn on_a_stacked_object_the_fingertips_stop_above_the_one_below() {
     // A 1.4 cm thick pad (4.5 cm x 8 cm) on the left end of a 4 cm tall, 12 cm long box: at
@@ -483,17 +496,7 @@ fn on_a_stacked_object_the_fingertips_stop_above_the_one_below() {
         &[(140, 100, 200, 140, 0.04), (140, 100, 165, 140, 0.054)],
         &[],
     );
-    let planner = |lower_step_m: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                lower_step_m,
-                ..FittedScreen::default()
-            }),
-            k_policy: KPolicy::Fixed(3),
-            ..*fitted().params()
-        })
-        .unwrap()
-    };
+    let planner = three_objects_with_lower_step;
     let on_pad = |c: &[GraspCandidate]| {
         c.iter()
             .find(|c| c.center.u < 163.0 && c.angle_rad.cos().abs() > 0.9)
@@ -573,17 +576,7 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_ranks_last() {
         ],
         &[],
     );
-    let planner = |lower_step_m: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                lower_step_m,
-                ..FittedScreen::default()
-            }),
-            k_policy: KPolicy::Fixed(3),
-            ..*fitted().params()
-        })
-        .unwrap()
-    };
+    let planner = three_objects_with_lower_step;
     let ctx = PlanContext { k: 3, seed: 5 };
     let along_from_pad = |c: &GraspCandidate| {
         (c.depth_m - (TABLE as f64 - 0.05)).abs() < 0.002 && c.angle_rad.cos().abs() > 0.9
