@@ -706,6 +706,12 @@ fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
         median25_rows(z, w, h, &mut out, &mut done);
         median25_holes(z, w, h, &mut out, &mut done);
     }
+    sorted_medians(z, (w, h), r, &mut out, &done);
+    out
+}
+
+/// [`masked_median`] by sorting each window's valid values, at the valid pixels not `done`.
+fn sorted_medians(z: &[f32], (w, h): (usize, usize), r: usize, out: &mut [f32], done: &[bool]) {
     let mut vals = Vec::with_capacity((2 * r + 1) * (2 * r + 1));
     for y in 0..h {
         for x in 0..w {
@@ -726,7 +732,6 @@ fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
             }
         }
     }
-    out
 }
 
 /// Lanes of the 5×5 median: this many horizontally adjacent output pixels at once.
@@ -1497,26 +1502,7 @@ mod tests {
     /// The median filter as it was: sort the valid values of every window.
     fn masked_median_by_sorting(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
         let mut out = z.to_vec();
-        let mut vals = Vec::new();
-        for y in 0..h {
-            for x in 0..w {
-                if z[y * w + x].is_nan() {
-                    continue;
-                }
-                vals.clear();
-                for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
-                    for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
-                        let v = z[yy * w + xx];
-                        if !v.is_nan() {
-                            vals.push(v);
-                        }
-                    }
-                }
-                if let Some(m) = crate::depth::median_in_place(&mut vals) {
-                    out[y * w + x] = m;
-                }
-            }
-        }
+        sorted_medians(z, (w, h), r, &mut out, &vec![false; w * h]);
         out
     }
 
