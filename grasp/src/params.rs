@@ -179,8 +179,7 @@ pub struct FittedScreen {
     /// close on as well — a multi-pick. The fingertips then stop `lower_margin_m` above that
     /// lower surface, so the plates close on the top object alone, when they still reach
     /// `min_grasp_depth_m` below its surface; when they do not (the top object is too thin),
-    /// the grasp ranks after every grasp that passes the side tests and is not deepened (m;
-    /// 0 = off). Steps at the run's ends onto the table never count: the table lies below
+    /// the grasp keeps the default depth and is never deepened for rounded sides (m; 0 = off). Steps at the run's ends onto the table never count: the table lies below
     /// fingertip level, outside the run.
     #[serde(default = "default_lower_step")]
     pub lower_step_m: f64,

@@ -641,7 +641,7 @@ impl GdiPlanner {
                                 p.refinement,
                                 &mut s.rect,
                             )
-                            .map(|r| (r, None, false)),
+                            .map(|r| (r, None)),
                             Some((fg, z_tip, z_palm)) => score_fitted(
                                 frame.depth(),
                                 cu,
@@ -655,7 +655,7 @@ impl GdiPlanner {
                             )
                             .map(|r| {
                                 let Screen::Fitted(f) = &p.screen else {
-                                    return (r, None, false);
+                                    return (r, None);
                                 };
                                 let at = Rect {
                                     centre: (cu, cv),
@@ -663,32 +663,22 @@ impl GdiPlanner {
                                     z_c,
                                     z_tip: *z_tip,
                                 };
-                                if let Some((r, d)) =
+                                if let Some(shallow) =
                                     self.above_lower(frame, at, f, fg, &r, &mut s.rect)
                                 {
-                                    (r, d, false)
-                                } else if r.lower_m.is_some() {
-                                    // A lower object inside the run that the fingertips
-                                    // cannot stop above: the plates would close on it too.
-                                    (r, None, true)
-                                } else if r.wall_slope < f.deepen_below_slope {
-                                    let (r, d) = self.deepen(
-                                        frame,
-                                        support,
-                                        (iu, iv),
-                                        at,
-                                        f,
-                                        fg,
-                                        r,
-                                        &mut s.rect,
-                                    );
-                                    (r, d, false)
+                                    shallow
+                                } else if r.lower_m.is_none() && r.wall_slope < f.deepen_below_slope
+                                {
+                                    // Not with a lower object inside the run that the
+                                    // fingertips cannot stop above: deeper, the plates would
+                                    // close on more of it.
+                                    self.deepen(frame, support, (iu, iv), at, f, fg, r, &mut s.rect)
                                 } else {
-                                    (r, None, false)
+                                    (r, None)
                                 }
                             }),
                         };
-                        let Some((r, deeper, on_lower)) = scored else {
+                        let Some((r, deeper)) = scored else {
                             rejected += 1;
                             continue;
                         };
@@ -737,8 +727,7 @@ impl GdiPlanner {
                             } else {
                                 REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
                             },
-                            !on_lower
-                                && r.wall_slope >= min_wall_slope
+                            r.wall_slope >= min_wall_slope
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
                         ));

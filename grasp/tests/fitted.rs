@@ -564,10 +564,11 @@ fn parameter_errors_name_the_field() {
 }
 
 #[test]
-fn a_pad_too_thin_to_grasp_above_the_box_below_ranks_last() {
+fn a_pad_too_thin_to_grasp_above_the_box_below_is_not_deepened() {
     // A 1 cm pad on the left end of a 4 cm tall box: closing along the box, fingertips 4 mm
-    // above the box would be only 6 mm into the pad (less than `min_grasp_depth_m`), so the
-    // plates would close on the box too. Those grasps rank after the lone bar's on the right.
+    // above the box would be only 6 mm into the pad (less than `min_grasp_depth_m`). Deeper
+    // fingertips would close the plates on more of the box: the grasp keeps the default
+    // depth. Without the step test the same grasp goes down past the box's top.
     let f = frame(
         &[
             (100, 100, 160, 140, 0.04),
@@ -576,26 +577,20 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_ranks_last() {
         ],
         &[],
     );
-    let planner = three_objects_with_lower_step;
     let ctx = PlanContext { k: 3, seed: 5 };
-    let along_from_pad = |c: &GraspCandidate| {
+    let along_from_pad = |c: &&GraspCandidate| {
         (c.depth_m - (TABLE as f64 - 0.05)).abs() < 0.002 && c.angle_rad.cos().abs() > 0.9
     };
-    let on_bar = |c: &GraspCandidate| c.center.u > 200.0;
-    let on = planner(0.008).plan(&f, &ctx).unwrap();
-    let first = on
+    let on = three_objects_with_lower_step(0.008).plan(&f, &ctx).unwrap();
+    let c = on
         .iter()
-        .position(along_from_pad)
-        .expect("ranked, not dropped");
-    let last_bar = on.iter().rposition(on_bar).expect("bar grasps");
-    assert!(last_bar < first, "{first} {last_bar}");
-    // ... and never deepened into the box; without the step test the same grasp goes down
-    // past the box's top.
-    assert!(on[first].grasp_depth_m.is_none(), "{:?}", on[first]);
-    let off = planner(0.0).plan(&f, &ctx).unwrap();
-    let same = off
-        .iter()
-        .find(|c| along_from_pad(c))
+        .find(along_from_pad)
         .expect("a grasp along the box");
-    assert!(same.grasp_depth_m.is_some_and(|d| d > 0.03), "{same:?}");
+    assert!(c.grasp_depth_m.is_none(), "{c:?}");
+    let off = three_objects_with_lower_step(0.0).plan(&f, &ctx).unwrap();
+    let c = off
+        .iter()
+        .find(along_from_pad)
+        .expect("a grasp along the box");
+    assert!(c.grasp_depth_m.is_some_and(|d| d > 0.03), "{c:?}");
 }
