@@ -403,9 +403,10 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
     if loaded.auto_workspace {
         picker.set_auto_workspace(Some(Default::default()));
     }
-    let pristine = loaded.frame.clone();
-    let (decision, trace) = picker
-        .decide_traced(&loaded.frame)
+    // Every decision runs on a fresh clone (no support cached): a clone shares the colour and
+    // depth buffers, and what a decision caches on it (the support) goes with it.
+    let (decision, mut trace) = picker
+        .decide_traced(&loaded.frame.clone())
         .map_err(|source| match source {
             // Garbage in: bad input (exit 2), not a failure of the algorithms.
             dispick::core::Error::Implausible(m) => {
@@ -423,13 +424,20 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
         &loaded.frame,
         loaded.load_ms,
     );
+    // The overlay is drawn now: the first decision's clutter map (the size of the image it was
+    // computed on) is not kept while the repeats run.
+    let mut files = Vec::new();
+    if let Some(p) = &args.overlay {
+        let img = crate::overlay::render(&loaded.frame, &decision, &trace, args.overlay_candidates);
+        files.push((p.clone(), output::png_bytes(&img, p)?));
+    }
+    trace.clutter_map = None;
     if args.repeat > 1 {
         let mut runs: Vec<dispick::StageTimings> = Vec::with_capacity(args.repeat as usize - 1);
         for _ in 1..args.repeat {
             picker.reset();
-            let f = pristine.clone();
             let (_, t) = picker
-                .decide_traced(&f)
+                .decide_traced(&loaded.frame.clone())
                 .map_err(|source| CliError::Decision {
                     context: loaded.label.clone(),
                     source,
@@ -455,11 +463,6 @@ pub fn run(args: &PlanArgs) -> CliResult<PlanDocument> {
             first_call: trace.timing.total_ms,
             runs: args.repeat,
         };
-    }
-    let mut files = Vec::new();
-    if let Some(p) = &args.overlay {
-        let img = crate::overlay::render(&loaded.frame, &decision, &trace, args.overlay_candidates);
-        files.push((p.clone(), output::png_bytes(&img, p)?));
     }
     if let Some(p) = &args.json {
         let mut s = serde_json::to_string_pretty(&doc)

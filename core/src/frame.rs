@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// Parameters of the RANSAC support-plane fit used by [`Background::Plane`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,14 +150,18 @@ impl Support {
 }
 
 /// One RGB-D observation: colour, depth, intrinsics, an optional workspace and a background model.
+///
+/// Colour, depth and the computed support are shared, not copied, by clones: a clone (e.g. the
+/// frame restricted to a detected workspace) costs no frame-sized buffer. A frame never changes
+/// them after construction.
 #[derive(Clone, Debug)]
 pub struct RgbdFrame {
-    rgb: RgbImage,
-    depth: DepthImage,
+    rgb: Arc<RgbImage>,
+    depth: Arc<DepthImage>,
     intrinsics: CameraIntrinsics,
     workspace: Option<Workspace>,
     background: Background,
-    support: OnceLock<Support>,
+    support: OnceLock<Arc<Support>>,
 }
 
 impl RgbdFrame {
@@ -183,8 +187,8 @@ impl RgbdFrame {
             )));
         }
         Ok(RgbdFrame {
-            rgb,
-            depth,
+            rgb: Arc::new(rgb),
+            depth: Arc::new(depth),
             intrinsics,
             workspace: None,
             background: Background::default(),
@@ -314,7 +318,7 @@ impl RgbdFrame {
         if let Some(s) = self.support.get() {
             return Ok(s);
         }
-        let s = self.compute_support()?;
+        let s = Arc::new(self.compute_support()?);
         Ok(self.support.get_or_init(|| s))
     }
 

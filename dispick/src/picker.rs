@@ -585,9 +585,15 @@ impl Picker {
             view,
         } = prepared?;
         self.last_on_view = view.is_some();
-        let frame = restricted.as_ref().unwrap_or(frame);
-        let real_frame = frame;
-        let frame = view.as_ref().map_or(frame, |v| v.frame());
+        // The real camera's intrinsics are all the rest needs of the real frame once a view
+        // replaces it: the frame restricted to the detected workspace is dropped then (its
+        // workspace mask is frame-sized).
+        let real_k = *restricted.as_ref().unwrap_or(frame).intrinsics();
+        let restricted = if view.is_some() { None } else { restricted };
+        let frame = match &view {
+            Some(v) => v.frame(),
+            None => restricted.as_ref().unwrap_or(frame),
+        };
         timing.workspace_ms = prep_ms;
 
         let clutter_map = match early {
@@ -706,7 +712,7 @@ impl Picker {
         // Back to the real camera: candidates, decision, and the grasp's 3D pose.
         let topdown = match &view {
             Some(v) => {
-                let k = real_frame.intrinsics();
+                let k = &real_k;
                 for c in candidates.iter_mut() {
                     *c = v.map_grasp(c, k)?.0;
                 }
@@ -730,11 +736,10 @@ impl Picker {
             }
             None => None,
         };
-        let frame = real_frame;
         let robot = match &self.robot {
             Some(cell) => {
                 let (plan, swap) =
-                    robot_step(cell, frame, &decision, chosen, &candidates, &mut warnings)?;
+                    robot_step(cell, &real_k, &decision, chosen, &candidates, &mut warnings)?;
                 if let Some(j) = swap {
                     decision = Decision::Grasp(candidates[j].clone());
                     self.pending_grasp = Some(candidates[j].clone());
@@ -901,7 +906,7 @@ fn topdown_view(
 /// one is unreachable.
 fn robot_step(
     cell: &crate::robot::RobotCell,
-    frame: &RgbdFrame,
+    k: &dispick_core::CameraIntrinsics,
     decision: &Decision,
     chosen: Option<usize>,
     candidates: &[GraspCandidate],
@@ -917,7 +922,6 @@ fn robot_step(
             Ok((Some(plan), None))
         }
         Decision::Grasp(c) => {
-            let k = frame.intrinsics();
             let first = match cell.plan_grasp(c, k, chosen) {
                 Ok(p) if p.reachable => return Ok((Some(p), None)),
                 Ok(p) => p,
