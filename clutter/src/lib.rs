@@ -226,6 +226,19 @@ impl FeatureCongestion {
         height: u32,
         ws: &mut FcWorkspace,
     ) -> Result<f64> {
+        self.compute_into(rgb, width, height, ws, true)
+    }
+
+    /// [`compute_raw`](Self::compute_raw); with `keep_levels` false the level-0 feature maps are
+    /// not kept (collapsed in place: three full-size maps fewer).
+    fn compute_into(
+        &self,
+        rgb: &[u8],
+        width: u32,
+        height: u32,
+        ws: &mut FcWorkspace,
+        keep_levels: bool,
+    ) -> Result<f64> {
         self.check_size(width, height)?;
         let (w, h) = (width as usize, height as usize);
         if rgb.len() != 3 * w * h {
@@ -243,6 +256,7 @@ impl FeatureCongestion {
             w,
             h,
             &mut ws.bufs,
+            keep_levels,
         );
         ws.size = (width, height);
         Ok(self.scalar(&ws.bufs.fc))
@@ -263,13 +277,20 @@ impl FeatureCongestion {
     }
 
     /// The FC map of `rgb` with its colour / contrast / orientation components, using `ws`.
+    ///
+    /// The maps are moved out of `ws`, not copied (a copy costs as much as the next frame's
+    /// allocation, and doubled the memory held): afterwards the workspace's
+    /// [`fc_map`](FcWorkspace::fc_map), collapsed maps and level-0 maps are empty (use
+    /// [`compute`](Self::compute) to keep them there); its other buffers are reused.
     pub fn clutter_map_with(&self, rgb: &RgbImage, ws: &mut FcWorkspace) -> Result<ClutterMap> {
-        self.compute(rgb, ws)?;
-        let map = ClutterMap::new(rgb.width(), rgb.height(), ws.bufs.fc.clone())?;
+        self.compute_into(rgb.as_raw(), rgb.width(), rgb.height(), ws, false)?;
+        let fc = std::mem::take(&mut ws.bufs.fc);
+        let [colour, contrast, orientation] = std::mem::take(&mut ws.bufs.collapsed);
+        let map = ClutterMap::new(rgb.width(), rgb.height(), fc)?;
         Ok(map.with_components(ClutterComponents {
-            colour: ws.bufs.collapsed[0].clone(),
-            contrast: ws.bufs.collapsed[1].clone(),
-            orientation: ws.bufs.collapsed[2].clone(),
+            colour,
+            contrast,
+            orientation,
         })?)
     }
 

@@ -178,6 +178,31 @@ fn workspace_reuse_and_trait_give_the_same_maps() {
 }
 
 #[test]
+fn clutter_map_with_moves_the_maps_compute_keeps() {
+    // `clutter_map_with` collapses level 0 in place, frees the Lab buffers as it goes and moves
+    // its maps out of the workspace; `compute` keeps every map. Same numbers, alternating on one
+    // workspace (each reallocates what the other released).
+    let fc = model();
+    let mut ws = FcWorkspace::new();
+    for _ in 0..2 {
+        for (name, img) in common::all() {
+            let map = fc.clutter_map_with(&img, &mut ws).unwrap();
+            assert!(
+                ws.fc_map().is_empty() && ws.colour_map().is_empty(),
+                "{name}"
+            );
+            fc.compute(&img, &mut ws).unwrap();
+            assert_eq!(map.data(), ws.fc_map(), "{name}");
+            let c = map.components().unwrap();
+            assert_eq!(c.colour, ws.colour_map(), "{name}");
+            assert_eq!(c.contrast, ws.contrast_map(), "{name}");
+            assert_eq!(c.orientation, ws.orientation_map(), "{name}");
+            assert!(ws.level_map(0, 0).is_some_and(|(m, _, _)| !m.is_empty()));
+        }
+    }
+}
+
+#[test]
 fn parallel_and_sequential_outputs_are_identical() {
     // Without the `parallel` feature both run the same sequential code; with it, this is the
     // identity check of the parallel path.

@@ -84,8 +84,13 @@ impl Plane {
     /// Camera-z at which the viewing ray through (u, v) meets the plane, or NaN when it does not
     /// (ray parallel to or pointing away from the plane).
     pub fn depth_at(&self, k: &CameraIntrinsics, u: f64, v: f64) -> f64 {
-        let ray = Vector3::new((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
-        let den = self.normal.dot(&ray);
+        self.depth_along(&Vector3::new((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0))
+    }
+
+    /// Camera-z at which the ray `(x, y, 1)` meets the plane, NaN when it does not.
+    #[inline]
+    fn depth_along(&self, ray: &Vector3<f64>) -> f64 {
+        let den = self.normal.dot(ray);
         if den.abs() < 1e-12 {
             return f64::NAN;
         }
@@ -338,11 +343,17 @@ impl RgbdFrame {
             Background::Plane(p) => {
                 let plane = self.fit_plane(p)?;
                 let k = &self.intrinsics;
+                // `Plane::depth_at` with the ray's coordinates computed once per column and row
+                // (the same numbers).
+                let ray_x: Vec<f64> = (0..w).map(|u| (u as f64 - k.cx) / k.fx).collect();
                 let mut depth = Vec::with_capacity(w as usize * h as usize);
                 for v in 0..h {
-                    for u in 0..w {
-                        depth.push(plane.depth_at(k, u as f64, v as f64) as f32);
-                    }
+                    let ry = (v as f64 - k.cy) / k.fy;
+                    depth.extend(
+                        ray_x
+                            .iter()
+                            .map(|&rx| plane.depth_along(&Vector3::new(rx, ry, 1.0)) as f32),
+                    );
                 }
                 Ok(Support {
                     width: w,
@@ -358,31 +369,38 @@ impl RgbdFrame {
     pub fn fit_plane(&self, params: &PlaneFitParams) -> Result<Plane> {
         params.validate()?;
         let k = &self.intrinsics;
-        let mut idx: Vec<u32> = Vec::new();
-        for v in 0..self.height() {
-            for u in 0..self.width() {
-                if self.in_workspace(u, v) && self.depth.get(u, v).is_some() {
-                    idx.push(v * self.width() + u);
-                }
-            }
-        }
-        if idx.len() < 3 {
+        let (w, h) = (self.width(), self.height());
+        let depth = self.depth.data();
+        // Every `stride`-th valid workspace pixel in row-major order: counted first, then
+        // picked on a second pass (no frame-sized list of the valid pixels).
+        let valid =
+            |u: u32, v: u32| self.in_workspace(u, v) && !depth[(v * w + u) as usize].is_nan();
+        let n_valid = (0..h)
+            .map(|v| (0..w).filter(|&u| valid(u, v)).count())
+            .sum::<usize>();
+        if n_valid < 3 {
             return Err(Error::MissingDepth(format!(
-                "only {} valid depth pixels in the workspace: cannot fit a support plane",
-                idx.len()
+                "only {n_valid} valid depth pixels in the workspace: cannot fit a support plane"
             )));
         }
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-        let stride = idx.len().div_ceil(params.max_points).max(1);
-        let pts: Vec<Point3<f64>> = idx
-            .iter()
-            .step_by(stride)
-            .filter_map(|&i| {
-                let (u, v) = (i % self.width(), i / self.width());
-                k.deproject(u as f64, v as f64, self.depth.at(u, v) as f64)
-                    .ok()
-            })
-            .collect();
+        let stride = n_valid.div_ceil(params.max_points).max(1);
+        let mut pts: Vec<Point3<f64>> = Vec::with_capacity(n_valid.div_ceil(stride));
+        let mut j = 0usize;
+        for v in 0..h {
+            for u in 0..w {
+                if !valid(u, v) {
+                    continue;
+                }
+                if j.is_multiple_of(stride)
+                    && let Ok(p) =
+                        k.deproject(u as f64, v as f64, depth[(v * w + u) as usize] as f64)
+                {
+                    pts.push(p);
+                }
+                j += 1;
+            }
+        }
         fit_plane_ransac(&pts, params, &mut rng)
     }
 

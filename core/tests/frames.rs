@@ -127,6 +127,32 @@ fn plane_fit_recovers_tilted_normal_with_outliers() {
     let s = frame.support().unwrap();
     let d = plane.depth_at(&k, 10.0, 100.0) as f32;
     assert!((s.depth_at(10, 100) - d).abs() < 2e-3);
+    // Every support pixel is exactly the fitted plane's `depth_at`.
+    for v in 0..h {
+        for u in 0..w {
+            let want = fit.depth_at(&k, u as f64, v as f64) as f32;
+            assert_eq!(s.depth_at(u, v).to_bits(), want.to_bits(), "({u}, {v})");
+        }
+    }
+    // The fit on a subsample (every 7th valid pixel) is the fit of exactly those points.
+    let params = PlaneFitParams {
+        max_points: (w as usize * h as usize).div_ceil(7),
+        ..PlaneFitParams::default()
+    };
+    let sub: Vec<Point3<f64>> = (0..h)
+        .flat_map(|v| (0..w).map(move |u| (u, v)))
+        .filter(|&(u, v)| frame.depth().get(u, v).is_some())
+        .step_by(7)
+        .map(|(u, v)| {
+            k.deproject(u as f64, v as f64, frame.depth().at(u, v) as f64)
+                .unwrap()
+        })
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
+    assert_eq!(
+        frame.fit_plane(&params).unwrap(),
+        fit_plane_ransac(&sub, &params, &mut rng).unwrap()
+    );
 }
 
 #[test]

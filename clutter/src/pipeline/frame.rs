@@ -98,6 +98,11 @@ fn pyr_row<const FMA: bool>(src: &[f64], dst: &mut [f64], even: &mut Vec<f64>, o
 }
 
 /// Compute everything for an RGB image of `w × h` (interleaved u8 RGB) into `b`.
+///
+/// With `keep_levels` false the level-0 feature maps are collapsed in place (moved into
+/// `b.collapsed`, leaving them empty) instead of copied: three full-size maps fewer, for
+/// callers that want only the collapsed and FC maps. The values are the same.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn compute(
     arch: Arch,
     par: bool,
@@ -106,6 +111,7 @@ pub(crate) fn compute(
     w: usize,
     h: usize,
     b: &mut Buffers,
+    keep_levels: bool,
 ) {
     if b.plan
         .as_ref()
@@ -171,17 +177,31 @@ pub(crate) fn compute(
             });
         }
     }
+    // Without `keep_levels` the buffers of a stage are released once it is done (the pyramid's
+    // scratch, then each level's a and b after its colour clutter, its L after its orientation
+    // clutter), and each feature map is allocated when its pass starts: the peak then holds one
+    // level's Lab with one feature map, not every buffer of the frame at once.
+    if !keep_levels {
+        *t64 = Vec::new();
+    }
     // Features per level.
     for k in 0..nl {
         let lp = &plan.levels[k];
-        let lb = &mut levels[k];
-        for f in lb.feat.iter_mut() {
-            resize(f, lp.w * lp.h);
+        let LevelBufs { lab, feat } = &mut levels[k];
+        let [fcol, fcon, fori] = feat;
+        resize(fcol, lp.w * lp.h);
+        colour_level(arch, par, lp, lab, rings, fcol);
+        if !keep_levels {
+            lab[1] = Vec::new();
+            lab[2] = Vec::new();
         }
-        let [fcol, fcon, fori] = &mut lb.feat;
-        colour_level(arch, par, lp, &lb.lab, rings, fcol);
-        contrast_level(arch, par, lp, &lb.lab[0], rings, fcon);
-        orient_level(arch, par, lp, &lb.lab[0], rings, fori);
+        resize(fcon, lp.w * lp.h);
+        contrast_level(arch, par, lp, &lab[0], rings, fcon);
+        resize(fori, lp.w * lp.h);
+        orient_level(arch, par, lp, &lab[0], rings, fori);
+        if !keep_levels {
+            lab[0] = Vec::new();
+        }
     }
     // Collapse.  The upsampled level 1 covers the whole image (its size is ≥ the image's), so
     // its pass writes max(level 0, U) directly; the copy of level 0 is only made otherwise.
@@ -191,18 +211,25 @@ pub(crate) fn compute(
             .and_then(|lp| lp.up.as_ref())
             .is_some_and(|(ux, uy)| ux.n_out == w && uy.n_out == h)
     };
+    let (level0, coarser) = levels.split_at_mut(1);
     for (fi, out) in collapsed.iter_mut().enumerate() {
-        resize(out, w * h);
-        let f0 = &levels[0].feat[fi];
-        let fused = covers(1);
-        if !fused {
-            out.copy_from_slice(f0);
+        // In place: `out` holds level 0 and each coarser level is max-ed into it (the fused
+        // pass below computes the same max(level 0, U)).
+        let fused = keep_levels && covers(1);
+        if keep_levels {
+            resize(out, w * h);
+            if !fused {
+                out.copy_from_slice(&level0[0].feat[fi]);
+            }
+        } else {
+            *out = std::mem::take(&mut level0[0].feat[fi]);
         }
+        let f0 = &level0[0].feat[fi];
         for k in 1..nl {
             let lp = &plan.levels[k];
             let (ux, uy) = lp.up.as_ref().expect("level > 0");
             let (cw, ch) = (ux.n_out, uy.n_out);
-            let src = &levels[k].feat[fi];
+            let src = &coarser[k - 1].feat[fi];
             let tb = buf(t32, lp.h * cw);
             for_rows(par, tb, cw, scratch, |y, row, s| {
                 // Zero-insert + 5-tap filter, once per level step, then crop (the last step
