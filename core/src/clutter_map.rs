@@ -80,6 +80,12 @@ impl ClutterMap {
         Ok(self)
     }
 
+    /// The map without its component maps (three image-sized maps less to hold).
+    pub fn without_components(mut self) -> Self {
+        self.components = None;
+        self
+    }
+
     /// Width, pixels.
     pub fn width(&self) -> u32 {
         self.width

@@ -68,7 +68,8 @@ pub struct DecisionTrace {
     /// support at a slant (`None`: planned along the camera axis). Candidates, decision and
     /// robot step are then already mapped back to the real camera.
     pub topdown: Option<TopDownTrace>,
-    /// The clutter map (for overlays; on a top-down view it is the view's map).
+    /// The clutter map (for overlays; on a top-down view it is the view's map), without the
+    /// model's component maps ([`ClutterMap::components`] is `None`).
     #[serde(skip)]
     pub clutter_map: Option<Arc<ClutterMap>>,
 }
@@ -537,14 +538,17 @@ impl Picker {
         })
     }
 
-    /// The clutter map of a frame's colour image (holes filled first when asked).
+    /// The clutter map of a frame's colour image (holes filled first when asked), without the
+    /// model's component maps: the decision uses the map alone, and the components would be
+    /// held through grasp planning (three image-sized maps).
     fn clutter_of(&self, frame: &RgbdFrame) -> Result<ClutterMap> {
-        if self.fill_holes {
+        let map = if self.fill_holes {
             let (rgb, _) = dispick_core::fill_colour_holes(frame.rgb(), frame.depth())?;
             self.clutter.clutter_map(&rgb)
         } else {
             self.clutter.clutter_map(frame.rgb())
-        }
+        };
+        map.map(ClutterMap::without_components)
     }
 
     /// Decides on `frame` and returns the decision with its trace.
@@ -563,10 +567,13 @@ impl Picker {
         // run side by side. A tilted camera's top-down view replaces the frame, and its clutter
         // map is then computed after (the early one is dropped; after a frame planned on a view
         // the early map is not started).
+        // The checks, the detection and the view work on a clone (sharing colour and depth):
+        // what they cache on it, the real frame's support, goes when a view replaces the frame.
+        let own = frame.clone();
         let ((prepared, prep_ms), early) = join(
             || {
                 let t = Instant::now();
-                let p = self.prepare(frame);
+                let p = self.prepare(&own);
                 (p, ms(t))
             },
             || {
@@ -586,13 +593,20 @@ impl Picker {
         } = prepared?;
         self.last_on_view = view.is_some();
         // The real camera's intrinsics are all the rest needs of the real frame once a view
-        // replaces it: the frame restricted to the detected workspace is dropped then (its
-        // workspace mask is frame-sized).
-        let real_k = *restricted.as_ref().unwrap_or(frame).intrinsics();
-        let restricted = if view.is_some() { None } else { restricted };
-        let frame = match &view {
-            Some(v) => v.frame(),
-            None => restricted.as_ref().unwrap_or(frame),
+        // replaces it: the real frame's support and the frame restricted to the detected
+        // workspace (its mask) are dropped then, before the view's clutter map.
+        let real_k = *frame.intrinsics();
+        let kept = match &view {
+            Some(_) => {
+                drop((own, restricted));
+                None
+            }
+            None => Some(restricted.unwrap_or(own)),
+        };
+        let frame = match (&view, &kept) {
+            (Some(v), _) => v.frame(),
+            (None, Some(f)) => f,
+            (None, None) => frame,
         };
         timing.workspace_ms = prep_ms;
 
