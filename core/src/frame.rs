@@ -475,6 +475,8 @@ pub fn fit_plane_ransac(
     let thr = params.inlier_threshold_m;
     let behind_margin = 3.0 * thr;
     let score_stride = pts.len().div_ceil(params.score_points).max(1);
+    // The scored points, contiguous (picked once, not on every hypothesis).
+    let scored: Vec<Point3<f64>> = pts.iter().step_by(score_stride).copied().collect();
     let mut best: Option<(i64, Vector3<f64>, f64)> = None;
     for _ in 0..params.iterations {
         let a = pts[rng.gen_range(0..pts.len())];
@@ -489,14 +491,12 @@ pub fn fit_plane_ransac(
         let off = n.dot(&a.coords);
         // Orient toward the camera so that "behind" (farther than the plane) is negative.
         let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
+        // Branch-free counts: a point behind the margin (3 thresholds) is never an inlier.
         let (mut inl, mut behind) = (0usize, 0usize);
-        for p in pts.iter().step_by(score_stride) {
+        for p in &scored {
             let s = n.dot(&p.coords) - off;
-            if s.abs() < thr {
-                inl += 1;
-            } else if s < -behind_margin {
-                behind += 1;
-            }
+            inl += usize::from(s.abs() < thr);
+            behind += usize::from(s < -behind_margin);
         }
         // A support has objects on top of it, not under it: points well behind a hypothesis
         // count against it (this keeps the top of a large box from passing for the table).
