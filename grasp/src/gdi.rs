@@ -51,6 +51,10 @@ pub(crate) struct RectScore {
     /// from the centre (fitted screen with `lower_step_m`): a lower object the plates would
     /// close on too.
     pub lower_m: Option<f32>,
+    /// Whether the plates would close on another surface beyond such a step: a lower object
+    /// (`lower_m`) or a neighbour of about the same height with a groove between the two
+    /// (fitted screen with `lower_step_m`).
+    pub second_surface: bool,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -67,6 +71,8 @@ pub(crate) struct RectScratch {
     row_top: Vec<f32>,
     /// Depth of every cell (fitted screen; missing depth and outside the image: NaN).
     cell_depth: Vec<f32>,
+    /// `row_top` with rows that miss depth under the plates set to NaN (fitted screen).
+    row_known: Vec<f32>,
 }
 
 /// Median of the valid depths in the `(2r+1)²` window around (u, v) (r ≤ 8), without allocating.
@@ -179,6 +185,7 @@ pub(crate) fn score_rect(
         valley_m: 0.0,
         split_frac: 0.0,
         lower_m: None,
+        second_surface: false,
     })
 }
 
@@ -379,6 +386,18 @@ pub(crate) fn score_fitted(
     if half_open > g.max_half_px || lo == 0 || hi + 1 == len {
         return None;
     }
+    // Rows with missing depth under the plates: what lies beyond them is unknown.
+    s.row_known.clear();
+    s.row_known
+        .extend(s.row_top.iter().enumerate().map(|(i, &d)| {
+            let cells = &s.cell_depth[i * wid + j_lo..=i * wid + j_hi];
+            if cells.iter().any(|c| c.is_nan()) {
+                f32::NAN
+            } else {
+                d
+            }
+        }));
+    let (lower_m, second_surface) = beyond_step(&s.row_known, ic, (lo, hi), g.lower_step_m, z_tip);
     let mid = 0.5 * (lo + hi) as f64; // row index of the new centre
     let wall_slope = wall_slope(&s.row_top, lo, hi, z_tip, g.m_per_px);
 
@@ -441,51 +460,62 @@ pub(crate) fn score_fitted(
         wall_slope,
         valley_m: valley(&s.row_top, lo, hi),
         split_frac: split_fraction(&s.cell_depth, wid, (j_lo, j_hi), (lo, hi), g.split_valley_m),
-        lower_m: lower_beyond_step(&s.row_top, ic, (lo, hi), g.lower_step_m),
+        lower_m,
+        second_surface,
     })
 }
 
 /// Walking the highest-surface profile `row_top` out from row `ic` to each end of the run
-/// `lo..=hi`: at the first drop deeper than `step` between neighbouring rows, the highest
-/// surface from there to the run's end (camera-z); the higher of the two sides. `None` when
-/// `step` is not positive or neither side steps down (a row without depth ends a walk).
-fn lower_beyond_step(
+/// `lo..=hi`: at the first drop deeper than `step` between neighbouring rows, the surfaces
+/// from there to the run's end that lie above fingertip level `z_tip` are another surface
+/// the plates would close on (the second value). The first value is the highest of them
+/// when it lies more than `step` below the centre row's surface — a lower object the
+/// fingertips may stop above — the higher of the two sides. A row without depth ends a walk
+/// and is never such a surface (what lies beyond it is unknown: an occlusion shadow of a
+/// top-down view is not a gap); rows below fingertip level are the table or a gap the
+/// plates cannot enter, not a surface they close on. `(None, false)` when `step` is not
+/// positive.
+fn beyond_step(
     row_top: &[f32],
     ic: usize,
     (lo, hi): (usize, usize),
     step: f32,
-) -> Option<f32> {
+    z_tip: f32,
+) -> (Option<f32>, bool) {
     if step <= 0.0 || !(lo..=hi).contains(&ic) || !row_top[ic].is_finite() {
-        return None;
+        return (None, false);
     }
-    // The first row past a drop, walking `rows` out from the centre.
-    let first_drop = |rows: &mut dyn Iterator<Item = usize>| {
-        let mut prev = row_top[ic];
+    let top = row_top[ic];
+    // The highest surface above fingertip level past the first drop, walking `rows` out
+    // from the centre; a row without depth ends the walk.
+    let side = |rows: &mut dyn Iterator<Item = usize>| {
+        let mut prev = top;
+        let mut dropped = false;
+        let mut best: Option<f32> = None;
         for i in rows {
             let d = row_top[i];
             if !d.is_finite() {
-                return None;
+                break;
             }
-            if d > prev + step {
-                return Some(i);
+            if !dropped && d > prev + step {
+                dropped = true;
+            }
+            if dropped && d < z_tip {
+                best = Some(best.map_or(d, |b| b.min(d)));
             }
             prev = d;
         }
-        None
+        best
     };
-    let highest = |a: usize, b: usize| {
-        row_top[a..=b]
-            .iter()
-            .copied()
-            .filter(|d| d.is_finite())
-            .reduce(f32::min)
-    };
-    let right = first_drop(&mut ((ic + 1)..=hi)).and_then(|i| highest(i, hi));
-    let left = first_drop(&mut (lo..ic).rev()).and_then(|i| highest(lo, i));
-    match (left, right) {
-        (Some(l), Some(r)) => Some(l.min(r)),
-        (l, r) => l.or(r),
-    }
+    let right = side(&mut ((ic + 1)..=hi));
+    let left = side(&mut (lo..ic).rev());
+    let second = right.is_some() || left.is_some();
+    let lower = [left, right]
+        .into_iter()
+        .flatten()
+        .filter(|&d| d > top + step)
+        .reduce(f32::min);
+    (lower, second)
 }
 
 /// Deepest dip of the surface between two higher points within rows `lo..=hi` (m). Left of
@@ -767,6 +797,35 @@ mod tests {
             )
             .is_none()
         );
+    }
+
+    #[test]
+    fn beyond_step_finds_lower_objects_and_neighbours_but_not_the_table_or_the_unknown() {
+        // Camera-z per row; the centre row is 3, its surface at 0.60, fingertips at 0.63.
+        let at = |p: &[f32]| beyond_step(p, 3, (0, p.len() - 1), 0.008, 0.63);
+        let nan = f32::NAN;
+        // One flat top: nothing beyond.
+        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.6, 0.6, 0.6]), (None, false));
+        // A step down onto a lower object still above the fingertips: both.
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, 0.6, 0.62, 0.621]),
+            (Some(0.62), true)
+        );
+        // A groove, then a neighbour about as high: a second surface, not a lower one.
+        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.605, 0.605]), (None, true));
+        // The table (below the fingertips) past the drop is no surface the plates close on.
+        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.7, 0.7]), (None, false));
+        // Missing depth under the plates ends the walk: beyond it is unknown.
+        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, nan, 0.62, 0.62]), (None, false));
+        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, nan, 0.62]), (None, false));
+        // Either side counts; the higher of two lower objects is the one kept.
+        assert_eq!(
+            at(&[0.625, 0.62, 0.6, 0.6, 0.6, 0.615, 0.616]),
+            (Some(0.615), true)
+        );
+        // Off without a step.
+        let off = beyond_step(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.62, 0.62], 3, (0, 6), 0.0, 0.63);
+        assert_eq!(off, (None, false));
     }
 
     #[test]

@@ -130,7 +130,9 @@ pub struct FittedScreen {
     /// Grasps whose plates meet the object's sides on faces flatter than this slope (rise
     /// over run of the surface just inside the object's ends; 2.0 ≈ faces within 27° of
     /// vertical, the friction cone of μ = 0.5) rank after every other grasp: the squeeze
-    /// pushes such a wedge out of the fingers instead of holding it (0 = off).
+    /// pushes such a wedge out of the fingers instead of holding it (0 = off). Among the
+    /// grasps that fail the side tests, those meeting steeper sides come first (a wooden
+    /// block lying on an edge, faces at 45°, behind a screwdriver handle at 57°).
     #[serde(default = "default_min_wall_slope")]
     pub min_wall_slope: f64,
     /// Grasps whose object run dips deeper than this between two higher points (two objects
@@ -179,8 +181,10 @@ pub struct FittedScreen {
     /// close on as well — a multi-pick. The fingertips then stop `lower_margin_m` above that
     /// lower surface, so the plates close on the top object alone, when they still reach
     /// `min_grasp_depth_m` below its surface; when they do not (the top object is too thin),
-    /// the grasp keeps the default depth and is never deepened for rounded sides (m; 0 = off). Steps at the run's ends onto the table never count: the table lies below
-    /// fingertip level, outside the run.
+    /// the grasp keeps the default depth and is never deepened for rounded sides (m; 0 = off).
+    /// Only surfaces above fingertip level count (the table, and a gap too narrow for a
+    /// finger, are not closed on), and a row missing depth under the plates ends the search
+    /// (beyond it is unknown: the occlusion shadow of a top-down view is not a step).
     #[serde(default = "default_lower_step")]
     pub lower_step_m: f64,
     /// See `lower_step_m`: how far above the lower object's surface the fingertips stop (m).
@@ -189,6 +193,15 @@ pub struct FittedScreen {
     /// See `lower_step_m`: the shallowest grasp taken, below the grasped surface (m).
     #[serde(default = "default_min_grasp_depth")]
     pub min_grasp_depth_m: f64,
+    /// See `lower_step_m`: a grasp whose plates would close on a second surface past such a
+    /// step — a lower object the fingertips cannot stop above (the top one is too thin), or
+    /// a neighbour of about the same height past a groove — ranks behind every grasp that
+    /// passes the side tests, as one that fails them. Off by default: in the simulator it
+    /// cut multi-picks by a sixth and lost as many grasps to slips and empty closes
+    /// (docs/EXPERIMENTS.md), and on the top-down view of a tilted camera it held good grasps
+    /// back; where a double pick costs more than a failed grasp, turn it on.
+    #[serde(default)]
+    pub thin_top_last: bool,
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
     /// tests, those whose grasped surface is connected — without a gap down to a lower surface,
     /// within `rise_radius_m` of the centre — to a surface more than this higher go after
@@ -297,6 +310,7 @@ impl Default for FittedScreen {
             lower_step_m: default_lower_step(),
             lower_margin_m: default_lower_margin(),
             min_grasp_depth_m: default_min_grasp_depth(),
+            thin_top_last: false,
             max_rise_m: default_max_rise(),
             rise_radius_m: default_rise_radius(),
             rise_band_m: default_rise_band(),

@@ -74,8 +74,9 @@ pub struct PlanScratch {
     rect: RectScratch,
     /// Cluster visiting order of a pass.
     order: Vec<usize>,
-    /// Candidates with their (cluster, angle) index and whether their plates meet steep sides.
-    ranked: Vec<(GraspCandidate, usize, bool)>,
+    /// Candidates with their (cluster, angle) index, whether they pass the side tests and how
+    /// steep the sides their plates meet are (capped at the screen's `min_wall_slope`).
+    ranked: Vec<(GraspCandidate, usize, bool, f64)>,
     rise: RiseScratch,
 }
 
@@ -524,7 +525,9 @@ impl GdiPlanner {
             // footprints free among the grasps that pass the side tests.
             if pass == 1
                 && (refine_angles == 0
-                    || s.ranked.iter().any(|(c, _, ok)| *ok && c.gdi >= FREE_GDI))
+                    || s.ranked
+                        .iter()
+                        .any(|(c, _, ok, _)| *ok && c.gdi >= FREE_GDI))
             {
                 break;
             }
@@ -534,7 +537,7 @@ impl GdiPlanner {
             s.order.extend(0..n_clusters);
             if pass == 1 {
                 let mut best = vec![f64::NEG_INFINITY; n_clusters];
-                for (cand, _, ok) in &s.ranked {
+                for (cand, _, ok, _) in &s.ranked {
                     let key = cand.score + if *ok { 1e3 } else { 0.0 };
                     if cand.cluster < n_clusters && key > best[cand.cluster] {
                         best[cand.cluster] = key;
@@ -546,7 +549,11 @@ impl GdiPlanner {
             }
             for oc in 0..s.order.len() {
                 let c = s.order[oc];
-                if pass == 1 && oc > 0 && s.ranked.iter().any(|(c, _, ok)| *ok && c.gdi >= FREE_GDI)
+                if pass == 1
+                    && oc > 0
+                    && s.ranked
+                        .iter()
+                        .any(|(c, _, ok, _)| *ok && c.gdi >= FREE_GDI)
                 {
                     break;
                 }
@@ -641,7 +648,7 @@ impl GdiPlanner {
                                 p.refinement,
                                 &mut s.rect,
                             )
-                            .map(|r| (r, None)),
+                            .map(|r| (r, None, false)),
                             Some((fg, z_tip, z_palm)) => score_fitted(
                                 frame.depth(),
                                 cu,
@@ -655,7 +662,7 @@ impl GdiPlanner {
                             )
                             .map(|r| {
                                 let Screen::Fitted(f) = &p.screen else {
-                                    return (r, None);
+                                    return (r, None, false);
                                 };
                                 let at = Rect {
                                     centre: (cu, cv),
@@ -663,22 +670,33 @@ impl GdiPlanner {
                                     z_c,
                                     z_tip: *z_tip,
                                 };
-                                if let Some(shallow) =
+                                if let Some((r, d)) =
                                     self.above_lower(frame, at, f, fg, &r, &mut s.rect)
                                 {
-                                    shallow
-                                } else if r.lower_m.is_none() && r.wall_slope < f.deepen_below_slope
-                                {
-                                    // Not with a lower object inside the run that the
-                                    // fingertips cannot stop above: deeper, the plates would
-                                    // close on more of it.
-                                    self.deepen(frame, support, (iu, iv), at, f, fg, r, &mut s.rect)
+                                    (r, d, false)
+                                } else if r.second_surface {
+                                    // Another surface inside the run that the fingertips
+                                    // cannot stop above: deeper, the plates would close on
+                                    // more of it.
+                                    (r, None, f.thin_top_last)
+                                } else if r.wall_slope < f.deepen_below_slope {
+                                    let (r, d) = self.deepen(
+                                        frame,
+                                        support,
+                                        (iu, iv),
+                                        at,
+                                        f,
+                                        fg,
+                                        r,
+                                        &mut s.rect,
+                                    );
+                                    (r, d, false)
                                 } else {
-                                    (r, None)
+                                    (r, None, false)
                                 }
                             }),
                         };
-                        let Some((r, deeper)) = scored else {
+                        let Some((r, deeper, thin_top)) = scored else {
                             rejected += 1;
                             continue;
                         };
@@ -727,19 +745,23 @@ impl GdiPlanner {
                             } else {
                                 REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
                             },
-                            r.wall_slope >= min_wall_slope
+                            !thin_top
+                                && r.wall_slope >= min_wall_slope
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
+                            r.wall_slope.min(min_wall_slope),
                         ));
                     }
                 }
             }
         }
-        // Best first: grasps that meet steep sides around one surface (fitted screen), score,
-        // then GDI+, then the shallower centre (the higher object), then the
-        // lower (cluster, angle) index.
-        s.ranked.sort_by(|(a, ia, sa), (b, ib, sb)| {
+        // Best first: grasps that meet steep sides around one surface (fitted screen); among
+        // those that do not, the steeper sides (capped at `min_wall_slope`: faces further
+        // inside the friction cone hold better); then score, GDI+, the shallower centre (the
+        // higher object) and the lower (cluster, angle) index.
+        s.ranked.sort_by(|(a, ia, sa, ga), (b, ib, sb, gb)| {
             sb.cmp(sa)
+                .then(gb.total_cmp(ga))
                 .then(b.score.total_cmp(&a.score))
                 .then(b.gdi_plus.total_cmp(&a.gdi_plus))
                 .then(a.depth_m.total_cmp(&b.depth_m))
@@ -749,7 +771,7 @@ impl GdiPlanner {
             Screen::Fitted(f) if f.max_rise_m > 0.0 && f.rise_checks > 0 => {
                 top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise)
             }
-            _ => s.ranked.drain(..).map(|(c, _, _)| c).collect(),
+            _ => s.ranked.drain(..).map(|(c, _, _, _)| c).collect(),
         };
 
         let diag = want_diag.then(|| GdiDiagnostics {
@@ -785,15 +807,15 @@ fn top_of_pile_first(
     frame: &RgbdFrame,
     f: &FittedScreen,
     centre_radius: u32,
-    ranked: &mut Vec<(GraspCandidate, usize, bool)>,
+    ranked: &mut Vec<(GraspCandidate, usize, bool, f64)>,
     s: &mut RiseScratch,
 ) -> Vec<GraspCandidate> {
-    let n_ok = ranked.iter().take_while(|(_, _, ok)| *ok).count();
+    let n_ok = ranked.iter().take_while(|(_, _, ok, _)| *ok).count();
     let checked = n_ok.min(f.rise_checks);
     let focal = frame.intrinsics().mean_focal();
     let mut out = Vec::with_capacity(ranked.len());
     let mut buried = Vec::new();
-    for (i, (c, _, _)) in ranked.drain(..).enumerate() {
+    for (i, (c, _, _, _)) in ranked.drain(..).enumerate() {
         if i < checked {
             let radius = (f.rise_radius_m * focal / c.depth_m).round().max(0.0) as usize;
             let at = (c.center.u.round() as i64, c.center.v.round() as i64);
@@ -948,10 +970,10 @@ mod tests {
         // Best first: the box (under the slab), the slab, a failing candidate, the box again.
         let ranked = || {
             vec![
-                (cand(120.0, 0.56, 200.0), 0, true),
-                (cand(162.0, 0.54, 150.0), 1, true),
-                (cand(125.0, 0.56, 190.0), 2, false),
-                (cand(130.0, 0.56, 100.0), 3, false),
+                (cand(120.0, 0.56, 200.0), 0, true, 0.0),
+                (cand(162.0, 0.54, 150.0), 1, true, 0.0),
+                (cand(125.0, 0.56, 190.0), 2, false, 0.0),
+                (cand(130.0, 0.56, 100.0), 3, false, 0.0),
             ]
         };
         let screen = FittedScreen {

@@ -593,4 +593,68 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_is_not_deepened() {
         .find(along_from_pad)
         .expect("a grasp along the box");
     assert!(c.grasp_depth_m.is_some_and(|d| d > 0.03), "{c:?}");
+    // With `thin_top_last` such a grasp (the plates would close on the box as well) goes
+    // behind every grasp that passes the side tests.
+    let last = GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(FittedScreen {
+            thin_top_last: true,
+            ..FittedScreen::default()
+        }),
+        k_policy: KPolicy::Fixed(3),
+        ..*fitted().params()
+    })
+    .unwrap()
+    .plan(&f, &ctx)
+    .unwrap();
+    // The pad's grasps closing along the box (within 60° of it) are the flagged ones.
+    let first_along_pad = |c: &[GraspCandidate]| {
+        c.iter().position(|c| {
+            (c.depth_m - (TABLE as f64 - 0.05)).abs() < 0.002 && c.angle_rad.cos().abs() > 0.5
+        })
+    };
+    let (before, after) = (
+        first_along_pad(&on).unwrap(),
+        first_along_pad(&last).unwrap(),
+    );
+    assert!(before < 3 && after > before + 3, "{before} -> {after}");
+}
+
+/// Two gable ridges along v whose faces are both flatter than the screen's `min_wall_slope`:
+/// a 6 cm tall one with faces of slope 0.7 (35°) left of centre and a 4 cm tall one with faces
+/// of slope 1.2 (50°) right of it.
+fn two_wedges() -> RgbdFrame {
+    let mut z = vec![TABLE; (W * H) as usize];
+    let m_per_px = TABLE as f64 / 300.0;
+    for v in 70..170u32 {
+        for u in 0..W {
+            let flat = (0.06 - 0.7 * (u as f64 - 100.0).abs() * m_per_px).max(0.0);
+            let steep = (0.04 - 1.2 * (u as f64 - 230.0).abs() * m_per_px).max(0.0);
+            z[(v * W + u) as usize] = TABLE - flat.max(steep) as f32;
+        }
+    }
+    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
+    RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap()
+}
+
+#[test]
+fn when_no_grasp_meets_steep_sides_the_steeper_sides_come_first() {
+    // Both wedges fail the side test; the squeeze holds the one whose faces lie deeper inside
+    // the friction cone, so its grasps lead, although the flatter wedge is taller (the
+    // shallower centre wins ties otherwise).
+    let out = two_objects(FittedScreen::default())
+        .plan(&two_wedges(), &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(!out.is_empty());
+    assert!(out[0].center.u > 165.0, "{:?}", out[0].center);
+    assert!(
+        out.iter().any(|c| c.center.u < 165.0),
+        "the flatter wedge stays available"
+    );
 }
