@@ -277,6 +277,18 @@ pub(crate) fn compute(
             });
         }
     }
+    if !keep_levels {
+        // Dead until the next frame's later stages: the collapse scratch, the coarser levels'
+        // feature maps and the orientation rings (the colour ring, in use at the next frame's
+        // peak, is kept).
+        *t32 = Vec::new();
+        for lb in coarser.iter_mut() {
+            lb.feat = Default::default();
+        }
+        rings.o1 = Default::default();
+        rings.o2 = Default::default();
+        rings.o3 = Default::default();
+    }
     resize(fc, w * h);
     let [c0, c1, c2] = &*collapsed;
     let (k0, k1, k2) = (1.0 / 0.2088, 1.0 / 0.0660, 1.0 / 0.0269);
