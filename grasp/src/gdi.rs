@@ -55,6 +55,10 @@ pub(crate) struct RectScore {
     /// (`lower_m`) or a neighbour of about the same height with a groove between the two
     /// (fitted screen with `lower_step_m`).
     pub second_surface: bool,
+    /// Whether the surface steps down by more than `lower_step_m` anywhere inside the run
+    /// (onto another surface, or into a gap or the table that the run spans): the run's end
+    /// is then not one clean wall of the grasped object.
+    pub stepped: bool,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -186,6 +190,7 @@ pub(crate) fn score_rect(
         split_frac: 0.0,
         lower_m: None,
         second_surface: false,
+        stepped: false,
     })
 }
 
@@ -397,7 +402,8 @@ pub(crate) fn score_fitted(
                 d
             }
         }));
-    let (lower_m, second_surface) = beyond_step(&s.row_known, ic, (lo, hi), g.lower_step_m, z_tip);
+    let (lower_m, second_surface, stepped) =
+        beyond_step(&s.row_known, ic, (lo, hi), g.lower_step_m, z_tip);
     let mid = 0.5 * (lo + hi) as f64; // row index of the new centre
     let wall_slope = wall_slope(&s.row_top, lo, hi, z_tip, g.m_per_px);
 
@@ -462,6 +468,7 @@ pub(crate) fn score_fitted(
         split_frac: split_fraction(&s.cell_depth, wid, (j_lo, j_hi), (lo, hi), g.split_valley_m),
         lower_m,
         second_surface,
+        stepped,
     })
 }
 
@@ -473,17 +480,17 @@ pub(crate) fn score_fitted(
 /// fingertips may stop above — the higher of the two sides. A row without depth ends a walk
 /// and is never such a surface (what lies beyond it is unknown: an occlusion shadow of a
 /// top-down view is not a gap); rows below fingertip level are the table or a gap the
-/// plates cannot enter, not a surface they close on. `(None, false)` when `step` is not
-/// positive.
+/// plates cannot enter, not a surface they close on. The third value says whether either
+/// walk met such a drop at all. `(None, false, false)` when `step` is not positive.
 fn beyond_step(
     row_top: &[f32],
     ic: usize,
     (lo, hi): (usize, usize),
     step: f32,
     z_tip: f32,
-) -> (Option<f32>, bool) {
+) -> (Option<f32>, bool, bool) {
     if step <= 0.0 || !(lo..=hi).contains(&ic) || !row_top[ic].is_finite() {
-        return (None, false);
+        return (None, false, false);
     }
     let top = row_top[ic];
     // The highest surface above fingertip level past the first drop, walking `rows` out
@@ -505,17 +512,17 @@ fn beyond_step(
             }
             prev = d;
         }
-        best
+        (best, dropped)
     };
-    let right = side(&mut ((ic + 1)..=hi));
-    let left = side(&mut (lo..ic).rev());
+    let (right, right_drop) = side(&mut ((ic + 1)..=hi));
+    let (left, left_drop) = side(&mut (lo..ic).rev());
     let second = right.is_some() || left.is_some();
     let lower = [left, right]
         .into_iter()
         .flatten()
         .filter(|&d| d > top + step)
         .reduce(f32::min);
-    (lower, second)
+    (lower, second, left_drop || right_drop)
 }
 
 /// Deepest dip of the surface between two higher points within rows `lo..=hi` (m). Left of
@@ -805,27 +812,43 @@ mod tests {
         let at = |p: &[f32]| beyond_step(p, 3, (0, p.len() - 1), 0.008, 0.63);
         let nan = f32::NAN;
         // One flat top: nothing beyond.
-        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.6, 0.6, 0.6]), (None, false));
-        // A step down onto a lower object still above the fingertips: both.
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, 0.6, 0.6, 0.6]),
+            (None, false, false)
+        );
+        // A step down onto a lower object still above the fingertips: all three.
         assert_eq!(
             at(&[0.6, 0.6, 0.6, 0.6, 0.6, 0.62, 0.621]),
-            (Some(0.62), true)
+            (Some(0.62), true, true)
         );
         // A groove, then a neighbour about as high: a second surface, not a lower one.
-        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.605, 0.605]), (None, true));
-        // The table (below the fingertips) past the drop is no surface the plates close on.
-        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.7, 0.7]), (None, false));
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.605, 0.605]),
+            (None, true, true)
+        );
+        // The table (below the fingertips) past the drop is no surface the plates close on,
+        // but the run steps down.
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.7, 0.7]),
+            (None, false, true)
+        );
         // Missing depth under the plates ends the walk: beyond it is unknown.
-        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, nan, 0.62, 0.62]), (None, false));
-        assert_eq!(at(&[0.6, 0.6, 0.6, 0.6, 0.7, nan, 0.62]), (None, false));
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, nan, 0.62, 0.62]),
+            (None, false, false)
+        );
+        assert_eq!(
+            at(&[0.6, 0.6, 0.6, 0.6, 0.7, nan, 0.62]),
+            (None, false, true)
+        );
         // Either side counts; the higher of two lower objects is the one kept.
         assert_eq!(
             at(&[0.625, 0.62, 0.6, 0.6, 0.6, 0.615, 0.616]),
-            (Some(0.615), true)
+            (Some(0.615), true, true)
         );
         // Off without a step.
         let off = beyond_step(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.62, 0.62], 3, (0, 6), 0.0, 0.63);
-        assert_eq!(off, (None, false));
+        assert_eq!(off, (None, false, false));
     }
 
     #[test]

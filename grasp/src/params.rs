@@ -181,10 +181,11 @@ pub struct FittedScreen {
     /// close on as well — a multi-pick. The fingertips then stop `lower_margin_m` above that
     /// lower surface, so the plates close on the top object alone, when they still reach
     /// `min_grasp_depth_m` below its surface; when they do not (the top object is too thin),
-    /// the grasp keeps the default depth and is never deepened for rounded sides (m; 0 = off).
-    /// Only surfaces above fingertip level count (the table, and a gap too narrow for a
-    /// finger, are not closed on), and a row missing depth under the plates ends the search
-    /// (beyond it is unknown: the occlusion shadow of a top-down view is not a step).
+    /// the grasp keeps the default depth, and a grasp whose run steps down anywhere (onto a
+    /// lower object, a neighbour past a groove, or a gap too narrow for a finger) is never
+    /// deepened for rounded sides (m; 0 = off). Only surfaces above fingertip level count as
+    /// a lower object, and a row missing depth under the plates ends the search (beyond it
+    /// is unknown: the occlusion shadow of a top-down view is not a step).
     #[serde(default = "default_lower_step")]
     pub lower_step_m: f64,
     /// See `lower_step_m`: how far above the lower object's surface the fingertips stop (m).

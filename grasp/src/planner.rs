@@ -674,11 +674,11 @@ impl GdiPlanner {
                                     self.above_lower(frame, at, f, fg, &r, &mut s.rect)
                                 {
                                     (r, d, false)
-                                } else if r.second_surface {
-                                    // Another surface inside the run that the fingertips
-                                    // cannot stop above: deeper, the plates would close on
-                                    // more of it.
-                                    (r, None, f.thin_top_last)
+                                } else if r.stepped {
+                                    // A step inside the run that the fingertips cannot stop
+                                    // above: deeper, the plates would close on more of what
+                                    // lies past it (or enter the gap beside a neighbour).
+                                    (r, None, f.thin_top_last && r.second_surface)
                                 } else if r.wall_slope < f.deepen_below_slope {
                                     let (r, d) = self.deepen(
                                         frame,
