@@ -13,6 +13,19 @@ const H: u32 = 240;
 const TABLE: f32 = 0.6;
 // f = 300 px at 0.6 m: 500 px per metre on the table, 1 px = 2 mm.
 
+/// The `W x H` frame of depth `z` (camera-z, row-major) over the table at `TABLE`.
+fn height_field(z: Vec<f32>) -> RgbdFrame {
+    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
+    RgbdFrame::new(
+        RgbImage::new(W, H),
+        DepthImage::from_metres(W, H, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(TABLE))
+    .unwrap()
+}
+
 fn frame(boxes: &[(u32, u32, u32, u32, f32)], holes: &[(u32, u32, u32, u32)]) -> RgbdFrame {
     let mut z = vec![TABLE; (W * H) as usize];
     for &(u0, v0, u1, v1, height) in boxes {
@@ -30,15 +43,7 @@ fn frame(boxes: &[(u32, u32, u32, u32, f32)], holes: &[(u32, u32, u32, u32)]) ->
             }
         }
     }
-    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
-    RgbdFrame::new(
-        RgbImage::new(W, H),
-        DepthImage::from_metres(W, H, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(TABLE))
-    .unwrap()
+    height_field(z)
 }
 
 fn fitted() -> GdiPlanner {
@@ -190,15 +195,7 @@ fn ridge_and_bar() -> RgbdFrame {
             z[(v * W + u) as usize] = TABLE - h.max(bar);
         }
     }
-    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
-    RgbdFrame::new(
-        RgbImage::new(W, H),
-        DepthImage::from_metres(W, H, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(TABLE))
-    .unwrap()
+    height_field(z)
 }
 
 #[test]
@@ -387,15 +384,7 @@ fn lying_cylinder(r: f32, v0: u32, v1: u32) -> RgbdFrame {
             }
         }
     }
-    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
-    RgbdFrame::new(
-        RgbImage::new(W, H),
-        DepthImage::from_metres(W, H, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(TABLE))
-    .unwrap()
+    height_field(z)
 }
 
 #[test]
@@ -632,15 +621,7 @@ fn two_wedges() -> RgbdFrame {
             z[(v * W + u) as usize] = TABLE - flat.max(steep) as f32;
         }
     }
-    let k = CameraIntrinsics::new(300.0, 300.0, 159.5, 119.5, W, H).unwrap();
-    RgbdFrame::new(
-        RgbImage::new(W, H),
-        DepthImage::from_metres(W, H, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(TABLE))
-    .unwrap()
+    height_field(z)
 }
 
 #[test]
