@@ -75,8 +75,6 @@ pub(crate) struct RectScratch {
     row_top: Vec<f32>,
     /// Depth of every cell (fitted screen; missing depth and outside the image: NaN).
     cell_depth: Vec<f32>,
-    /// `row_top` with rows that miss depth under the plates set to NaN (fitted screen).
-    row_known: Vec<f32>,
 }
 
 /// Median of the valid depths in the `(2r+1)²` window around (u, v) (r ≤ 8), without allocating.
@@ -391,19 +389,8 @@ pub(crate) fn score_fitted(
     if half_open > g.max_half_px || lo == 0 || hi + 1 == len {
         return None;
     }
-    // Rows with missing depth under the plates: what lies beyond them is unknown.
-    s.row_known.clear();
-    s.row_known
-        .extend(s.row_top.iter().enumerate().map(|(i, &d)| {
-            let cells = &s.cell_depth[i * wid + j_lo..=i * wid + j_hi];
-            if cells.iter().any(|c| c.is_nan()) {
-                f32::NAN
-            } else {
-                d
-            }
-        }));
     let (lower_m, second_surface, stepped) =
-        beyond_step(&s.row_known, ic, (lo, hi), g.lower_step_m, z_tip);
+        beyond_step(&s.row_top, ic, (lo, hi), g.lower_step_m, z_tip);
     let mid = 0.5 * (lo + hi) as f64; // row index of the new centre
     let wall_slope = wall_slope(&s.row_top, lo, hi, z_tip, g.m_per_px);
 
@@ -477,10 +464,10 @@ pub(crate) fn score_fitted(
 /// from there to the run's end that lie above fingertip level `z_tip` are another surface
 /// the plates would close on (the second value). The first value is the highest of them
 /// when it lies more than `step` below the centre row's surface — a lower object the
-/// fingertips may stop above — the higher of the two sides. A row without depth ends a walk
-/// and is never such a surface (what lies beyond it is unknown: an occlusion shadow of a
-/// top-down view is not a gap); rows below fingertip level are the table or a gap the
-/// plates cannot enter, not a surface they close on. The third value says whether either
+/// fingertips may stop above — the higher of the two sides. A row without any depth under
+/// the plates ends a walk (what lies beyond it is unknown); rows below fingertip level are
+/// the table (on a tilted camera's top-down view also the table seen past an occlusion
+/// shadow) or a gap the plates cannot enter, not a surface they close on. The third value says whether either
 /// walk met such a drop at all. `(None, false, false)` when `step` is not positive.
 fn beyond_step(
     row_top: &[f32],
@@ -832,7 +819,7 @@ mod tests {
             at(&[0.6, 0.6, 0.6, 0.6, 0.7, 0.7, 0.7]),
             (None, false, true)
         );
-        // Missing depth under the plates ends the walk: beyond it is unknown.
+        // A row without depth under the plates ends the walk: beyond it is unknown.
         assert_eq!(
             at(&[0.6, 0.6, 0.6, 0.6, nan, 0.62, 0.62]),
             (None, false, false)
