@@ -184,8 +184,8 @@ pub struct FittedScreen {
     /// the grasp keeps the default depth, and a grasp whose run steps down anywhere (onto a
     /// lower object, a neighbour past a groove, or a gap too narrow for a finger) is never
     /// deepened for rounded sides (m; 0 = off). Only surfaces above fingertip level count as
-    /// a lower object, and a row missing depth under the plates ends the search (beyond it
-    /// is unknown: the occlusion shadow of a top-down view is not a step).
+    /// a lower object (not the table, nor the table seen past the occlusion shadow of a
+    /// top-down view).
     #[serde(default = "default_lower_step")]
     pub lower_step_m: f64,
     /// See `lower_step_m`: how far above the lower object's surface the fingertips stop (m).
