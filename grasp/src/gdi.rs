@@ -467,8 +467,9 @@ pub(crate) fn score_fitted(
 /// fingertips may stop above — the higher of the two sides. A row without any depth under
 /// the plates ends a walk (what lies beyond it is unknown); rows below fingertip level are
 /// the table (on a tilted camera's top-down view also the table seen past an occlusion
-/// shadow) or a gap the plates cannot enter, not a surface they close on. The third value says whether either
-/// walk met such a drop at all. `(None, false, false)` when `step` is not positive.
+/// shadow) or a gap the plates cannot enter, not a surface they close on. The third value
+/// says whether either walk met such a drop at all. `(None, false, false)` when `step` is not
+/// positive.
 fn beyond_step(
     row_top: &[f32],
     ic: usize,

@@ -198,7 +198,7 @@ pub struct FittedScreen {
     /// step — a lower object the fingertips cannot stop above (the top one is too thin), or
     /// a neighbour of about the same height past a groove — ranks behind every grasp that
     /// passes the side tests, as one that fails them. Off by default: in the simulator it
-    /// cut multi-picks by a sixth and lost as many grasps to slips and empty closes
+    /// cut multi-picks by a fifth and lost as many grasps to slips and empty closes
     /// (docs/EXPERIMENTS.md), and on the top-down view of a tilted camera it held good grasps
     /// back; where a double pick costs more than a failed grasp, turn it on.
     #[serde(default)]
