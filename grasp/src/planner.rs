@@ -74,10 +74,21 @@ pub struct PlanScratch {
     rect: RectScratch,
     /// Cluster visiting order of a pass.
     order: Vec<usize>,
-    /// Candidates with their (cluster, angle) index, whether they pass the side tests and how
-    /// steep the sides their plates meet are (capped at the screen's `min_wall_slope`).
-    ranked: Vec<(GraspCandidate, usize, bool, f64)>,
+    /// The candidates found so far, in the order they were found.
+    ranked: Vec<Ranked>,
     rise: RiseScratch,
+}
+
+/// A candidate with what the ranking reads besides its scores.
+#[derive(Clone, Debug)]
+struct Ranked {
+    cand: GraspCandidate,
+    /// (cluster, angle) index: the last tie-break.
+    index: usize,
+    /// Whether the plates meet steep sides around one surface (the fitted screen's tests).
+    passes: bool,
+    /// How steep those sides are, capped at the screen's `min_wall_slope` (0: paper screen).
+    grip: f64,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -525,9 +536,7 @@ impl GdiPlanner {
             // footprints free among the grasps that pass the side tests.
             if pass == 1
                 && (refine_angles == 0
-                    || s.ranked
-                        .iter()
-                        .any(|(c, _, ok, _)| *ok && c.gdi >= FREE_GDI))
+                    || s.ranked.iter().any(|r| r.passes && r.cand.gdi >= FREE_GDI))
             {
                 break;
             }
@@ -537,8 +546,8 @@ impl GdiPlanner {
             s.order.extend(0..n_clusters);
             if pass == 1 {
                 let mut best = vec![f64::NEG_INFINITY; n_clusters];
-                for (cand, _, ok, _) in &s.ranked {
-                    let key = cand.score + if *ok { 1e3 } else { 0.0 };
+                for Ranked { cand, passes, .. } in &s.ranked {
+                    let key = cand.score + if *passes { 1e3 } else { 0.0 };
                     if cand.cluster < n_clusters && key > best[cand.cluster] {
                         best[cand.cluster] = key;
                     }
@@ -551,9 +560,7 @@ impl GdiPlanner {
                 let c = s.order[oc];
                 if pass == 1
                     && oc > 0
-                    && s.ranked
-                        .iter()
-                        .any(|(c, _, ok, _)| *ok && c.gdi >= FREE_GDI)
+                    && s.ranked.iter().any(|r| r.passes && r.cand.gdi >= FREE_GDI)
                 {
                     break;
                 }
@@ -738,19 +745,19 @@ impl GdiPlanner {
                         (cand.gdi, cand.gdi_plus, cand.score) =
                             (r.gdi, r.gdi_plus, r.gdi + r.gdi_plus);
                         (cand.cluster, cand.grasp_depth_m) = (c, deeper);
-                        s.ranked.push((
+                        s.ranked.push(Ranked {
                             cand,
-                            if pass == 0 {
+                            index: if pass == 0 {
                                 c * angles.len() + ai
                             } else {
                                 REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
                             },
-                            !thin_top
+                            passes: !thin_top
                                 && r.wall_slope >= min_wall_slope
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
-                            r.wall_slope.min(min_wall_slope),
-                        ));
+                            grip: r.wall_slope.min(min_wall_slope),
+                        });
                     }
                 }
             }
@@ -759,19 +766,21 @@ impl GdiPlanner {
         // those that do not, the steeper sides (capped at `min_wall_slope`: faces further
         // inside the friction cone hold better); then score, GDI+, the shallower centre (the
         // higher object) and the lower (cluster, angle) index.
-        s.ranked.sort_by(|(a, ia, sa, ga), (b, ib, sb, gb)| {
-            sb.cmp(sa)
-                .then(gb.total_cmp(ga))
+        s.ranked.sort_by(|x, y| {
+            let (a, b) = (&x.cand, &y.cand);
+            y.passes
+                .cmp(&x.passes)
+                .then(y.grip.total_cmp(&x.grip))
                 .then(b.score.total_cmp(&a.score))
                 .then(b.gdi_plus.total_cmp(&a.gdi_plus))
                 .then(a.depth_m.total_cmp(&b.depth_m))
-                .then(ia.cmp(ib))
+                .then(x.index.cmp(&y.index))
         });
         let out = match &p.screen {
             Screen::Fitted(f) if f.max_rise_m > 0.0 && f.rise_checks > 0 => {
                 top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise)
             }
-            _ => s.ranked.drain(..).map(|(c, _, _, _)| c).collect(),
+            _ => s.ranked.drain(..).map(|r| r.cand).collect(),
         };
 
         let diag = want_diag.then(|| GdiDiagnostics {
@@ -807,15 +816,15 @@ fn top_of_pile_first(
     frame: &RgbdFrame,
     f: &FittedScreen,
     centre_radius: u32,
-    ranked: &mut Vec<(GraspCandidate, usize, bool, f64)>,
+    ranked: &mut Vec<Ranked>,
     s: &mut RiseScratch,
 ) -> Vec<GraspCandidate> {
-    let n_ok = ranked.iter().take_while(|(_, _, ok, _)| *ok).count();
+    let n_ok = ranked.iter().take_while(|r| r.passes).count();
     let checked = n_ok.min(f.rise_checks);
     let focal = frame.intrinsics().mean_focal();
     let mut out = Vec::with_capacity(ranked.len());
     let mut buried = Vec::new();
-    for (i, (c, _, _, _)) in ranked.drain(..).enumerate() {
+    for (i, Ranked { cand: c, .. }) in ranked.drain(..).enumerate() {
         if i < checked {
             let radius = (f.rise_radius_m * focal / c.depth_m).round().max(0.0) as usize;
             let at = (c.center.u.round() as i64, c.center.v.round() as i64);
@@ -969,12 +978,21 @@ mod tests {
         };
         // Best first: the box (under the slab), the slab, a failing candidate, the box again.
         let ranked = || {
-            vec![
-                (cand(120.0, 0.56, 200.0), 0, true, 0.0),
-                (cand(162.0, 0.54, 150.0), 1, true, 0.0),
-                (cand(125.0, 0.56, 190.0), 2, false, 0.0),
-                (cand(130.0, 0.56, 100.0), 3, false, 0.0),
+            [
+                (cand(120.0, 0.56, 200.0), true),
+                (cand(162.0, 0.54, 150.0), true),
+                (cand(125.0, 0.56, 190.0), false),
+                (cand(130.0, 0.56, 100.0), false),
             ]
+            .into_iter()
+            .enumerate()
+            .map(|(index, (cand, passes))| Ranked {
+                cand,
+                index,
+                passes,
+                grip: 0.0,
+            })
+            .collect::<Vec<_>>()
         };
         let screen = FittedScreen {
             max_rise_m: 0.015,
@@ -1002,7 +1020,7 @@ mod tests {
         assert_eq!(order(&high), [200.0, 150.0, 190.0, 100.0]);
         // Failing candidates are never moved ahead of passing ones.
         let mut r = ranked();
-        r[1].2 = false;
+        r[1].passes = false;
         let got: Vec<f64> = top_of_pile_first(&f, &screen, 1, &mut r, &mut RiseScratch::default())
             .iter()
             .map(|c| c.score)
