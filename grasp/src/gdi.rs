@@ -75,6 +75,26 @@ pub(crate) struct RectScratch {
     row_top: Vec<f32>,
     /// Depth of every cell (fitted screen; missing depth and outside the image: NaN).
     cell_depth: Vec<f32>,
+    /// Where `cell_depth` was sampled: the depth buffer (address, length), the grid's centre,
+    /// closing axis and size (`None`: nothing sampled yet). The fitted screen scores the same
+    /// rectangle at several fingertip depths; the samples do not depend on the depth.
+    sampled: Option<SampleKey>,
+}
+
+/// See [`RectScratch::sampled`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SampleKey {
+    depth: (usize, usize),
+    centre: (f64, f64),
+    sn_cs: (f64, f64),
+    size: (usize, usize),
+}
+
+impl RectScratch {
+    /// Forgets the samples of the last rectangle (a new frame may reuse the old one's memory).
+    pub(crate) fn forget_samples(&mut self) {
+        self.sampled = None;
+    }
 }
 
 /// Median of the valid depths in the `(2r+1)²` window around (u, v) (r ≤ 8), without allocating.
@@ -249,6 +269,59 @@ fn majority_filter(
     if r == 0 {
         return;
     }
+    summed_area(free, len, wid, integral);
+    clean.clear();
+    clean.resize(len * wid, 0);
+    let r = r as usize;
+    for i in 0..len {
+        for j in 0..wid {
+            clean[i * wid + j] = majority_at(free, integral, (len, wid), r, i, j);
+        }
+    }
+}
+
+/// The free map after the majority filter of radius `r` ([`majority_filter`]), cell by cell
+/// from the summed-area table: the fitted screen reads the plate columns of the run and a few
+/// full rows (footprints, strip), not the whole grid.
+struct Majority<'a> {
+    free: &'a [u8],
+    integral: &'a [u32],
+    len: usize,
+    wid: usize,
+    r: usize,
+}
+
+impl<'a> Majority<'a> {
+    fn new(free: &'a [u8], integral: &'a mut Vec<u32>, (len, wid): (usize, usize), r: u32) -> Self {
+        if r > 0 {
+            summed_area(free, len, wid, integral);
+        }
+        Majority {
+            free,
+            integral,
+            len,
+            wid,
+            r: r as usize,
+        }
+    }
+
+    /// The filtered value of cell (i, j): 1 free, 0 not.
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> u8 {
+        if self.r == 0 {
+            return self.free[i * self.wid + j];
+        }
+        majority_at(self.free, self.integral, (self.len, self.wid), self.r, i, j)
+    }
+
+    /// Free cells of row `i`.
+    fn row_sum(&self, i: usize) -> u32 {
+        (0..self.wid).map(|j| u32::from(self.at(i, j))).sum()
+    }
+}
+
+/// Summed-area table of a `len x wid` binary map into `integral` (`(len + 1) x (wid + 1)`).
+fn summed_area(free: &[u8], len: usize, wid: usize, integral: &mut Vec<u32>) {
     let iw = wid + 1;
     integral.clear();
     integral.resize((len + 1) * iw, 0);
@@ -259,23 +332,30 @@ fn majority_filter(
             integral[(i + 1) * iw + j + 1] = integral[i * iw + j + 1] + run;
         }
     }
-    clean.clear();
-    clean.resize(len * wid, 0);
-    let r = r as usize;
-    for i in 0..len {
-        let (i0, i1) = (i.saturating_sub(r), (i + r + 1).min(len));
-        for j in 0..wid {
-            let (j0, j1) = (j.saturating_sub(r), (j + r + 1).min(wid));
-            let cnt = integral[i1 * iw + j1] + integral[i0 * iw + j0]
-                - integral[i0 * iw + j1]
-                - integral[i1 * iw + j0];
-            let tot = ((i1 - i0) * (j1 - j0)) as u32;
-            clean[i * wid + j] = match (2 * cnt).cmp(&tot) {
-                std::cmp::Ordering::Greater => 1,
-                std::cmp::Ordering::Less => 0,
-                std::cmp::Ordering::Equal => free[i * wid + j],
-            };
-        }
+}
+
+/// The majority of the clipped `(2r+1)²` window around cell (i, j); exact ties keep the cell's
+/// own value.
+#[inline]
+fn majority_at(
+    free: &[u8],
+    integral: &[u32],
+    (len, wid): (usize, usize),
+    r: usize,
+    i: usize,
+    j: usize,
+) -> u8 {
+    let iw = wid + 1;
+    let (i0, i1) = (i.saturating_sub(r), (i + r + 1).min(len));
+    let (j0, j1) = (j.saturating_sub(r), (j + r + 1).min(wid));
+    let cnt = integral[i1 * iw + j1] + integral[i0 * iw + j0]
+        - integral[i0 * iw + j1]
+        - integral[i1 * iw + j0];
+    let tot = ((i1 - i0) * (j1 - j0)) as u32;
+    match (2 * cnt).cmp(&tot) {
+        std::cmp::Ordering::Greater => 1,
+        std::cmp::Ordering::Less => 0,
+        std::cmp::Ordering::Equal => free[i * wid + j],
     }
 }
 
@@ -337,39 +417,45 @@ pub(crate) fn score_fitted(
     // its extent, near the centre of mass: less torque and no squeeze-out on round objects).
     let perp = perpendicular_centre(depth, cu, cv, (-sn, cs), z_tip, g.perp_search_px);
     let (cu, cv) = (cu - perp * sn, cv + perp * cs);
+    // The depth of every cell (NaN: missing depth or outside the image), sampled once per
+    // rectangle: deeper fingertips see the same cells.
+    let key = SampleKey {
+        depth: (depth.data().as_ptr() as usize, depth.data().len()),
+        centre: (cu, cv),
+        sn_cs: (sn, cs),
+        size: (len, wid),
+    };
+    if s.sampled != Some(key) {
+        s.cell_depth.clear();
+        s.cell_depth.resize(n, f32::NAN);
+        let origin = (-(g.half_len as f64), -(g.half_wid as f64));
+        for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
+            s.cell_depth[i * wid + j] = d;
+        });
+        s.sampled = Some(key);
+    }
     // free: surface below fingertip level (NaN and outside the image are not free);
     // palm: a known surface above the palm's underside.
     s.free.clear();
-    s.free.resize(n, 0);
+    s.free
+        .extend(s.cell_depth.iter().map(|&d| u8::from(d > z_tip)));
     s.palm.clear();
-    s.palm.resize(n, 0);
-    s.row_top.clear();
-    s.row_top.resize(len, f32::INFINITY);
-    s.cell_depth.clear();
-    s.cell_depth.resize(n, f32::NAN);
-    let origin = (-(g.half_len as f64), -(g.half_wid as f64));
+    s.palm
+        .extend(s.cell_depth.iter().map(|&d| u8::from(d < z_palm)));
     // The plate's columns: the span test and the surface profile read these.
     let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
     let j_hi = ((g.half_wid as f64 + g.plate_half_px).round() as usize).min(wid - 1);
-    for_each_cell(depth, cu, cv, (sn, cs), origin, (len, wid), |i, j, d| {
-        s.free[i * wid + j] = (d > z_tip) as u8;
-        s.palm[i * wid + j] = (d < z_palm) as u8;
-        s.cell_depth[i * wid + j] = d;
-        if (j_lo..=j_hi).contains(&j) && d < s.row_top[i] {
-            s.row_top[i] = d;
-        }
-    });
-    let grid = filtered(
-        &s.free,
-        &mut s.clean,
-        &mut s.integral,
-        (len, wid),
-        median_radius,
-    );
+    s.row_top.clear();
+    s.row_top.extend(s.cell_depth.chunks_exact(wid).map(|row| {
+        row[j_lo..=j_hi]
+            .iter()
+            .fold(f32::INFINITY, |t, &d| if d < t { d } else { t })
+    }));
+    let grid = Majority::new(&s.free, &mut s.integral, (len, wid), median_radius);
 
     // The object's run along the axis: rows where anything across the plate width is above
     // fingertip level, grown from the centre row.
-    let blocked = |i: usize| grid[i * wid + j_lo..=i * wid + j_hi].contains(&0);
+    let blocked = |i: usize| (j_lo..=j_hi).any(|j| grid.at(i, j) == 0);
     let ic = g.half_len;
     if !blocked(ic) {
         return None;
@@ -404,11 +490,7 @@ pub(crate) fn score_fitted(
         for i in a..=b {
             cells += wid as u32;
             if (0..len as i64).contains(&i) {
-                let i = i as usize;
-                free += grid[i * wid..(i + 1) * wid]
-                    .iter()
-                    .map(|&c| c as u32)
-                    .sum::<u32>();
+                free += grid.row_sum(i as usize);
             }
         }
     }
@@ -437,10 +519,7 @@ pub(crate) fn score_fitted(
     let s1 = (row_of(mid + g.strip_px).max(0) as usize).min(len - 1);
     for i in s0..=s1 {
         st_cells += wid as u32;
-        st_blocked += grid[i * wid..(i + 1) * wid]
-            .iter()
-            .filter(|&&c| c == 0)
-            .count() as u32;
+        st_blocked += wid as u32 - grid.row_sum(i);
     }
     let gdi_plus = 100.0 * st_blocked as f64 / st_cells.max(1) as f64;
     Some(RectScore {

@@ -450,6 +450,7 @@ impl GdiPlanner {
     ) -> Result<(Vec<GraspCandidate>, Option<GdiDiagnostics>)> {
         let p = &self.params;
         check_depth(frame)?;
+        s.rect.forget_samples();
         let support = frame.support()?;
         let mask = frame.object_mask(p.hct_m as f32)?;
         let width = frame.width();
