@@ -154,6 +154,29 @@ impl Support {
     }
 }
 
+/// One row of a frame's workspace: the columns `[lo, hi)` that may be inside it and, for a mask
+/// workspace, the mask's row (the frame's width).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorkspaceRow<'a> {
+    pub(crate) lo: u32,
+    pub(crate) hi: u32,
+    pub(crate) mask: Option<&'a [bool]>,
+}
+
+impl WorkspaceRow<'_> {
+    const EMPTY: WorkspaceRow<'static> = WorkspaceRow {
+        lo: 0,
+        hi: 0,
+        mask: None,
+    };
+
+    /// True when column `u` of the row is in the workspace.
+    #[inline]
+    pub(crate) fn contains(&self, u: u32) -> bool {
+        u >= self.lo && u < self.hi && self.mask.is_none_or(|m| m[u as usize])
+    }
+}
+
 /// One RGB-D observation: colour, depth, intrinsics, an optional workspace and a background model.
 ///
 /// Colour, depth and the computed support are shared, not copied, by clones: a clone (e.g. the
@@ -317,6 +340,56 @@ impl RgbdFrame {
         }
     }
 
+    /// Row `v` of the workspace, for per-row passes: the same pixels as
+    /// [`RgbdFrame::in_workspace`].
+    #[inline]
+    pub(crate) fn workspace_row(&self, v: u32) -> WorkspaceRow<'_> {
+        let (w, h) = (self.width(), self.height());
+        if v >= h {
+            return WorkspaceRow::EMPTY;
+        }
+        match &self.workspace {
+            None => WorkspaceRow {
+                lo: 0,
+                hi: w,
+                mask: None,
+            },
+            Some(Workspace::Rect(r)) if r.v0 <= v && v < r.v1 => WorkspaceRow {
+                lo: r.u0.min(w),
+                hi: r.u1.min(w),
+                mask: None,
+            },
+            Some(Workspace::Rect(_)) => WorkspaceRow::EMPTY,
+            Some(Workspace::Mask(m)) => {
+                // The mask has the frame's size (checked by `with_workspace`).
+                let s = v as usize * w as usize;
+                WorkspaceRow {
+                    lo: 0,
+                    hi: w,
+                    mask: Some(&m.data()[s..s + w as usize]),
+                }
+            }
+        }
+    }
+
+    /// Valid-depth workspace pixels of row `v` (`row` is the depth row).
+    #[inline]
+    pub(crate) fn valid_in_row(&self, v: u32, row: &[f32]) -> usize {
+        let r = self.workspace_row(v);
+        let (lo, hi) = (r.lo as usize, r.hi as usize);
+        if lo >= hi {
+            return 0;
+        }
+        match r.mask {
+            None => row[lo..hi].iter().filter(|z| !z.is_nan()).count(),
+            Some(m) => row[lo..hi]
+                .iter()
+                .zip(&m[lo..hi])
+                .filter(|&(z, &k)| k && !z.is_nan())
+                .count(),
+        }
+    }
+
     /// The support surface, computed on first use and cached (the plane fit is seeded, so the
     /// result is deterministic).
     pub fn support(&self) -> Result<&Support> {
@@ -342,19 +415,9 @@ impl RgbdFrame {
             }),
             Background::Plane(p) => {
                 let plane = self.fit_plane(p)?;
-                let k = &self.intrinsics;
                 // `Plane::depth_at` with the ray's coordinates computed once per column and row
                 // (the same numbers).
-                let ray_x: Vec<f64> = (0..w).map(|u| (u as f64 - k.cx) / k.fx).collect();
-                let mut depth = Vec::with_capacity(w as usize * h as usize);
-                for v in 0..h {
-                    let ry = (v as f64 - k.cy) / k.fy;
-                    depth.extend(
-                        ray_x
-                            .iter()
-                            .map(|&rx| plane.depth_along(&Vector3::new(rx, ry, 1.0)) as f32),
-                    );
-                }
+                let depth = plane_depths(&plane, &self.intrinsics);
                 Ok(Support {
                     width: w,
                     depth,
@@ -369,14 +432,15 @@ impl RgbdFrame {
     pub fn fit_plane(&self, params: &PlaneFitParams) -> Result<Plane> {
         params.validate()?;
         let k = &self.intrinsics;
-        let (w, h) = (self.width(), self.height());
+        let w = self.width();
         let depth = self.depth.data();
         // Every `stride`-th valid workspace pixel in row-major order: counted first, then
         // picked on a second pass (no frame-sized list of the valid pixels).
-        let valid =
-            |u: u32, v: u32| self.in_workspace(u, v) && !depth[(v * w + u) as usize].is_nan();
-        let n_valid = (0..h)
-            .map(|v| (0..w).filter(|&u| valid(u, v)).count())
+        let wu = w as usize;
+        let n_valid = depth
+            .chunks_exact(wu)
+            .enumerate()
+            .map(|(v, row)| self.valid_in_row(v as u32, row))
             .sum::<usize>();
         if n_valid < 3 {
             return Err(Error::MissingDepth(format!(
@@ -386,19 +450,27 @@ impl RgbdFrame {
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         let stride = n_valid.div_ceil(params.max_points).max(1);
         let mut pts: Vec<Point3<f64>> = Vec::with_capacity(n_valid.div_ceil(stride));
-        let mut j = 0usize;
-        for v in 0..h {
-            for u in 0..w {
-                if !valid(u, v) {
+        // Valid pixels to pass over before the next pick (the pick is every `stride`-th).
+        let mut skip = 0usize;
+        for (v, row) in depth.chunks_exact(wu).enumerate() {
+            let r = self.workspace_row(v as u32);
+            for u in r.lo..r.hi {
+                let z = row[u as usize];
+                if z.is_nan() || !r.contains(u) {
                     continue;
                 }
-                if j.is_multiple_of(stride)
-                    && let Ok(p) =
-                        k.deproject(u as f64, v as f64, depth[(v * w + u) as usize] as f64)
-                {
-                    pts.push(p);
+                if skip == 0 {
+                    // `k.deproject(u, v, z)`: a valid depth is finite and positive, so it is
+                    // never an error.
+                    let z = z as f64;
+                    pts.push(Point3::new(
+                        (u as f64 - k.cx) * z / k.fx,
+                        (v as f64 - k.cy) * z / k.fy,
+                        z,
+                    ));
+                    skip = stride;
                 }
-                j += 1;
+                skip -= 1;
             }
         }
         fit_plane_ransac(&pts, params, &mut rng)
@@ -417,16 +489,30 @@ impl RgbdFrame {
         let support = self.support()?;
         let (w, h) = (self.width(), self.height());
         let mut m = Mask::filled(w, h, false);
-        let data = m.data_mut();
-        for v in 0..h {
-            for u in 0..w {
-                let d = self.depth.at(u, v);
-                if !d.is_nan()
-                    && self.in_workspace(u, v)
-                    && support.height_above(u, v, d) > min_height_m
-                {
-                    data[(v * w + u) as usize] = true;
-                }
+        let wu = w as usize;
+        let rows = m
+            .data_mut()
+            .chunks_exact_mut(wu)
+            .zip(self.depth.data().chunks_exact(wu))
+            .zip(support.depth().chunks_exact(wu));
+        for (v, ((out, d), s)) in rows.enumerate() {
+            let r = self.workspace_row(v as u32);
+            let (lo, hi) = (r.lo as usize, r.hi as usize);
+            if lo >= hi {
+                continue;
+            }
+            // `height_above` is the background depth minus the depth; a missing depth (NaN)
+            // gives a NaN height, which is never above the threshold.
+            let above = d[lo..hi]
+                .iter()
+                .zip(&s[lo..hi])
+                .map(|(&d, &s)| s - d > min_height_m);
+            match r.mask {
+                None => out[lo..hi].iter_mut().zip(above).for_each(|(o, a)| *o = a),
+                Some(m) => out[lo..hi]
+                    .iter_mut()
+                    .zip(above.zip(&m[lo..hi]))
+                    .for_each(|(o, (a, &k))| *o = a && k),
             }
         }
         Ok(m)
@@ -455,6 +541,62 @@ impl RgbdFrame {
     }
 }
 
+/// [`Plane::depth_at`] of every pixel of the camera's image, row-major, as `f32`.
+fn plane_depths(plane: &Plane, k: &CameraIntrinsics) -> Vec<f32> {
+    let (w, h) = (k.width, k.height);
+    // The dot product `normal · (rx, ry, 1)` is `(nx·rx + ny·ry) + nz·1` in that order; `nx·rx`
+    // is kept per column, `ny·ry` per row, and `nz·1 = nz` exactly.
+    let (nx, ny, nz) = (plane.normal.x, plane.normal.y, plane.normal.z);
+    let off = plane.offset;
+    let ax: Vec<f64> = (0..w).map(|u| nx * ((u as f64 - k.cx) / k.fx)).collect();
+    let mut depth = Vec::with_capacity(w as usize * h as usize);
+    for v in 0..h {
+        let by = ny * ((v as f64 - k.cy) / k.fy);
+        depth.extend(ax.iter().map(|&a| {
+            let den = (a + by) + nz;
+            let t = off / den;
+            if den.abs() >= 1e-12 && t > 0.0 {
+                t as f32
+            } else {
+                f64::NAN as f32
+            }
+        }));
+    }
+    depth
+}
+
+/// Score of the plane `n · p = off` on the points `[xs, ys, zs]`: inliers (`|distance| < thr`)
+/// minus the points more than `behind` behind it. `None` as soon as the score is known not to
+/// exceed `best` (the best score so far, the first best being kept): the points are scored in
+/// blocks, and after each block the score so far plus the number of points left bounds it.
+fn score_plane(
+    [xs, ys, zs]: [&[f64]; 3],
+    (n, off): (Vector3<f64>, f64),
+    (thr, behind): (f64, f64),
+    best: Option<i64>,
+) -> Option<i64> {
+    const BLOCK: usize = 256;
+    let (nx, ny, nz) = (n.x, n.y, n.z);
+    let mut score = 0i64;
+    let mut left = xs.len() as i64;
+    for ((bx, by), bz) in xs.chunks(BLOCK).zip(ys.chunks(BLOCK)).zip(zs.chunks(BLOCK)) {
+        // Branch-free counts: a point behind the margin (3 thresholds) is never an inlier.
+        let (mut inl, mut back) = (0u64, 0u64);
+        for ((&x, &y), &z) in bx.iter().zip(by).zip(bz) {
+            // `n.dot(p) - off`, the same operations in the same order as nalgebra's.
+            let s = ((nx * x + ny * y) + nz * z) - off;
+            inl += u64::from(s.abs() < thr);
+            back += u64::from(s < -behind);
+        }
+        score += inl as i64 - back as i64;
+        left -= bx.len() as i64;
+        if best.is_some_and(|b| score + left <= b) {
+            return None;
+        }
+    }
+    Some(score)
+}
+
 /// RANSAC plane fit of 3-D points (metres) with a least-squares refinement on the inliers.
 ///
 /// Each hypothesis scores its inliers minus the points lying more than three inlier thresholds
@@ -475,8 +617,13 @@ pub fn fit_plane_ransac(
     let thr = params.inlier_threshold_m;
     let behind_margin = 3.0 * thr;
     let score_stride = pts.len().div_ceil(params.score_points).max(1);
-    // The scored points, contiguous (picked once, not on every hypothesis).
-    let scored: Vec<Point3<f64>> = pts.iter().step_by(score_stride).copied().collect();
+    // The scored points, contiguous and by coordinate (picked once, not on every hypothesis).
+    let (mut xs, mut ys, mut zs) = (Vec::new(), Vec::new(), Vec::new());
+    for p in pts.iter().step_by(score_stride) {
+        xs.push(p.x);
+        ys.push(p.y);
+        zs.push(p.z);
+    }
     let mut best: Option<(i64, Vector3<f64>, f64)> = None;
     for _ in 0..params.iterations {
         let a = pts[rng.gen_range(0..pts.len())];
@@ -491,16 +638,18 @@ pub fn fit_plane_ransac(
         let off = n.dot(&a.coords);
         // Orient toward the camera so that "behind" (farther than the plane) is negative.
         let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
-        // Branch-free counts: a point behind the margin (3 thresholds) is never an inlier.
-        let (mut inl, mut behind) = (0usize, 0usize);
-        for p in &scored {
-            let s = n.dot(&p.coords) - off;
-            inl += usize::from(s.abs() < thr);
-            behind += usize::from(s < -behind_margin);
-        }
         // A support has objects on top of it, not under it: points well behind a hypothesis
         // count against it (this keeps the top of a large box from passing for the table).
-        let score = inl as i64 - behind as i64;
+        // Scored in blocks; a hypothesis stops as soon as it cannot beat the best one any more
+        // (each remaining point adds at most 1), which leaves the winner unchanged.
+        let Some(score) = score_plane(
+            [&xs, &ys, &zs],
+            (n, off),
+            (thr, behind_margin),
+            best.map(|(c0, _, _)| c0),
+        ) else {
+            continue;
+        };
         if best.is_none_or(|(c0, _, _)| score > c0) {
             best = Some((score, n, off));
         }
@@ -547,4 +696,287 @@ pub fn fit_plane_ransac(
         offset: off,
         inlier_fraction: inliers as f64 / pts.len() as f64,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::PixelRect;
+
+    /// The fit as it was before the per-row passes and the pruned scoring (the reference).
+    fn reference_fit(frame: &RgbdFrame, params: &PlaneFitParams) -> Result<Plane> {
+        let k = frame.intrinsics();
+        let (w, h) = (frame.width(), frame.height());
+        let depth = frame.depth().data();
+        let valid =
+            |u: u32, v: u32| frame.in_workspace(u, v) && !depth[(v * w + u) as usize].is_nan();
+        let n_valid = (0..h)
+            .map(|v| (0..w).filter(|&u| valid(u, v)).count())
+            .sum::<usize>();
+        if n_valid < 3 {
+            return Err(Error::MissingDepth("too few".into()));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let stride = n_valid.div_ceil(params.max_points).max(1);
+        let mut pts = Vec::new();
+        let mut j = 0usize;
+        for v in 0..h {
+            for u in 0..w {
+                if !valid(u, v) {
+                    continue;
+                }
+                if j.is_multiple_of(stride)
+                    && let Ok(p) =
+                        k.deproject(u as f64, v as f64, depth[(v * w + u) as usize] as f64)
+                {
+                    pts.push(p);
+                }
+                j += 1;
+            }
+        }
+        reference_ransac(&pts, params, &mut rng)
+    }
+
+    fn reference_ransac(
+        pts: &[Point3<f64>],
+        params: &PlaneFitParams,
+        rng: &mut impl Rng,
+    ) -> Result<Plane> {
+        let thr = params.inlier_threshold_m;
+        let behind_margin = 3.0 * thr;
+        let score_stride = pts.len().div_ceil(params.score_points).max(1);
+        let scored: Vec<Point3<f64>> = pts.iter().step_by(score_stride).copied().collect();
+        let mut best: Option<(i64, Vector3<f64>, f64)> = None;
+        for _ in 0..params.iterations {
+            let a = pts[rng.gen_range(0..pts.len())];
+            let b = pts[rng.gen_range(0..pts.len())];
+            let c = pts[rng.gen_range(0..pts.len())];
+            let n = (b - a).cross(&(c - a));
+            let norm = n.norm();
+            if norm < 1e-12 {
+                continue;
+            }
+            let n = n / norm;
+            let off = n.dot(&a.coords);
+            let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
+            let (mut inl, mut behind) = (0usize, 0usize);
+            for p in &scored {
+                let s = n.dot(&p.coords) - off;
+                inl += usize::from(s.abs() < thr);
+                behind += usize::from(s < -behind_margin);
+            }
+            let score = inl as i64 - behind as i64;
+            if best.is_none_or(|(c0, _, _)| score > c0) {
+                best = Some((score, n, off));
+            }
+        }
+        let (_, mut n, mut off) = best.ok_or_else(|| Error::EmptyScene("degenerate".into()))?;
+        for _ in 0..2 {
+            let inl: Vec<&Point3<f64>> = pts
+                .iter()
+                .filter(|p| (n.dot(&p.coords) - off).abs() < thr)
+                .collect();
+            if inl.len() < 3 {
+                break;
+            }
+            let mean = inl.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / inl.len() as f64;
+            let mut cov = Matrix3::zeros();
+            for p in &inl {
+                let d = p.coords - mean;
+                cov += d * d.transpose();
+            }
+            let eig = cov.symmetric_eigen();
+            let mut i_min = 0;
+            for i in 1..3 {
+                if eig.eigenvalues[i] < eig.eigenvalues[i_min] {
+                    i_min = i;
+                }
+            }
+            n = eig.eigenvectors.column(i_min).into_owned().normalize();
+            off = n.dot(&mean);
+        }
+        if off > 0.0 {
+            n = -n;
+            off = -off;
+        }
+        let inliers = pts
+            .iter()
+            .filter(|p| (n.dot(&p.coords) - off).abs() < thr)
+            .count();
+        Ok(Plane {
+            normal: n,
+            offset: off,
+            inlier_fraction: inliers as f64 / pts.len() as f64,
+        })
+    }
+
+    /// A tilted table with boxes of several heights, noise and holes.
+    fn scene(w: u32, h: u32, seed: u64) -> RgbdFrame {
+        let k = CameraIntrinsics::new(
+            520.0,
+            515.0,
+            w as f64 / 2.0 - 3.5,
+            h as f64 / 2.0 + 2.0,
+            w,
+            h,
+        )
+        .unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let plane = Plane {
+            normal: Vector3::new(0.1, -0.25, -1.0).normalize(),
+            offset: -0.7,
+            inlier_fraction: 1.0,
+        };
+        let mut z = Vec::with_capacity((w * h) as usize);
+        for v in 0..h {
+            for u in 0..w {
+                let t = plane.depth_at(&k, u as f64, v as f64);
+                let boxed = (u / 23 + v / 19) % 5 == 0;
+                let lift = if boxed {
+                    0.02 + 0.05 * ((u / 23) % 3) as f64
+                } else {
+                    0.0
+                };
+                let noise = rng.gen_range(-0.003..0.003);
+                let hole = rng.gen_range(0.0..1.0) < 0.05;
+                z.push(if hole { 0.0 } else { (t - lift + noise) as f32 });
+            }
+        }
+        let depth = crate::DepthImage::from_metres(w, h, z).unwrap();
+        RgbdFrame::new(RgbImage::new(w, h), depth, k).unwrap()
+    }
+
+    #[test]
+    fn fit_matches_the_reference_on_every_workspace_kind() {
+        for (w, h, seed) in [(160, 120, 1), (97, 61, 2), (240, 130, 3)] {
+            let f = scene(w, h, seed);
+            let mask = Mask::new(
+                w,
+                h,
+                (0..w * h)
+                    .map(|i| (i % w + i / w) % 7 != 0 && i % w > 5)
+                    .collect(),
+            )
+            .unwrap();
+            let frames = [
+                f.clone(),
+                f.clone()
+                    .with_workspace(Workspace::Rect(
+                        PixelRect::new(7, 3, w - 11, h - 2).unwrap(),
+                    ))
+                    .unwrap(),
+                f.clone()
+                    .with_workspace(Workspace::Rect(
+                        PixelRect::new(9, 5, w + 40, h + 9).unwrap(),
+                    ))
+                    .unwrap(),
+                f.with_workspace(Workspace::Mask(mask)).unwrap(),
+            ];
+            for fr in &frames {
+                for params in [
+                    PlaneFitParams::default(),
+                    PlaneFitParams {
+                        max_points: 900,
+                        score_points: 100,
+                        iterations: 120,
+                        seed: 9,
+                        ..Default::default()
+                    },
+                    PlaneFitParams {
+                        max_points: 3,
+                        score_points: 3,
+                        iterations: 7,
+                        ..Default::default()
+                    },
+                ] {
+                    let got = fr.fit_plane(&params).unwrap();
+                    let want = reference_fit(fr, &params).unwrap();
+                    assert_eq!(got, want, "{w}x{h} seed {seed}, {params:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ransac_with_pruning_matches_the_exhaustive_scoring() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for n in [3usize, 4, 50, 257, 2000] {
+            let pts: Vec<Point3<f64>> = (0..n)
+                .map(|i| {
+                    let (x, y) = (rng.gen_range(-0.3..0.3), rng.gen_range(-0.2..0.2));
+                    let z = if i % 3 == 0 {
+                        rng.gen_range(0.4..0.9)
+                    } else {
+                        0.8 + 0.1 * x - 0.05 * y + rng.gen_range(-0.004..0.004)
+                    };
+                    Point3::new(x, y, z)
+                })
+                .collect();
+            for seed in 0..4 {
+                let params = PlaneFitParams {
+                    iterations: 200,
+                    score_points: (1 + n / 2).max(3),
+                    seed,
+                    ..Default::default()
+                };
+                let got = fit_plane_ransac(&pts, &params, &mut ChaCha8Rng::seed_from_u64(seed));
+                let want = reference_ransac(&pts, &params, &mut ChaCha8Rng::seed_from_u64(seed));
+                assert_eq!(got.ok(), want.ok(), "n {n} seed {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn plane_depths_match_depth_at_bit_for_bit() {
+        let k = CameraIntrinsics::new(300.0, 310.0, 40.5, 29.0, 81, 57).unwrap();
+        let planes = [
+            (Vector3::new(0.0, 0.0, -1.0), -0.8),
+            (Vector3::new(0.3, -0.2, -0.9), -0.6),
+            // Tilted so that some rays miss the plane (NaN) or meet it behind the camera.
+            (Vector3::new(0.99, 0.0, -0.12), -0.1),
+            (Vector3::new(-0.2, 0.97, 0.1), -0.3),
+        ];
+        for (n, offset) in planes {
+            let plane = Plane {
+                normal: n.normalize(),
+                offset,
+                inlier_fraction: 1.0,
+            };
+            let got = plane_depths(&plane, &k);
+            for v in 0..k.height {
+                for u in 0..k.width {
+                    let want = plane.depth_at(&k, u as f64, v as f64) as f32;
+                    let g = got[(v * k.width + u) as usize];
+                    assert!(
+                        g.to_bits() == want.to_bits() || (g.is_nan() && want.is_nan()),
+                        "({u}, {v}): {g} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn object_mask_matches_the_per_pixel_definition() {
+        let f = scene(90, 70, 4);
+        let mask = Mask::new(90, 70, (0..90 * 70).map(|i| i % 11 != 0).collect()).unwrap();
+        for fr in [
+            f.clone(),
+            f.clone()
+                .with_workspace(Workspace::Rect(PixelRect::new(4, 6, 80, 200).unwrap()))
+                .unwrap(),
+            f.with_workspace(Workspace::Mask(mask)).unwrap(),
+        ] {
+            let s = fr.support().unwrap();
+            let m = fr.object_mask(0.01).unwrap();
+            for v in 0..70 {
+                for u in 0..90 {
+                    let d = fr.depth().at(u, v);
+                    let want =
+                        !d.is_nan() && fr.in_workspace(u, v) && s.height_above(u, v, d) > 0.01;
+                    assert_eq!(m.get(u, v), want, "({u}, {v})");
+                }
+            }
+        }
+    }
 }
