@@ -99,13 +99,80 @@ pub struct FrameQuality {
     pub plane_tilt_deg: Option<f64>,
 }
 
-fn median(v: &mut [f32]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
+/// The key of `x` whose unsigned order is [`f32::total_cmp`]'s order (equal keys, equal bits).
+#[inline]
+pub(crate) fn total_order_key(x: f32) -> u32 {
+    let b = x.to_bits();
+    b ^ ((((b as i32) >> 31) as u32) >> 1) ^ 0x8000_0000
+}
+
+/// The inverse of [`total_order_key`].
+#[inline]
+pub(crate) fn from_total_order_key(k: u32) -> f32 {
+    let t = k ^ 0x8000_0000;
+    f32::from_bits(t ^ ((((t as i32) >> 31) as u32) >> 1))
+}
+
+/// The `k`-th smallest of `keys` (0-based; the element `select_nth_unstable(k)` puts at `k`),
+/// by a radix selection on the bits in which the keys differ, at most 11 at a time from the
+/// highest; `keys` is consumed as scratch. `None` when `k >= keys.len()`.
+pub(crate) fn select_nth_key(keys: &mut Vec<u32>, mut k: usize) -> Option<u32> {
+    if k >= keys.len() {
+        return None;
     }
-    let m = v.len() / 2;
-    v.select_nth_unstable_by(m, f32::total_cmp);
-    v[m] as f64
+    let (lo, hi) = keys
+        .iter()
+        .fold((u32::MAX, 0u32), |(a, b), &q| (a.min(q), b.max(q)));
+    // Every key shares the bits above the lowest `top` with `lo`.
+    let mut top = 32 - (lo ^ hi).leading_zeros();
+    let mut prefix = if top == 32 { 0 } else { lo >> top << top };
+    while top > 0 {
+        let bits = top.min(11);
+        let shift = top - bits;
+        let mask = (1u32 << bits) - 1;
+        let bucket = |q: u32| ((q >> shift) & mask & 0x7ff) as usize;
+        // Four histograms, so that runs of equal keys do not chain on one counter.
+        let mut hist = [[0u32; 2048]; 4];
+        let mut quads = keys.chunks_exact(4);
+        for q in &mut quads {
+            hist[0][bucket(q[0])] += 1;
+            hist[1][bucket(q[1])] += 1;
+            hist[2][bucket(q[2])] += 1;
+            hist[3][bucket(q[3])] += 1;
+        }
+        for &q in quads.remainder() {
+            hist[0][bucket(q)] += 1;
+        }
+        let mut b = 0usize;
+        let count = loop {
+            let c = (hist[0][b] + hist[1][b] + hist[2][b] + hist[3][b]) as usize;
+            if k < c {
+                break c;
+            }
+            k -= c;
+            b += 1;
+        };
+        prefix |= (b as u32) << shift;
+        if shift > 0 && count < keys.len() {
+            // Keep the keys of bucket b (branch-free compaction).
+            let mut j = 0;
+            for i in 0..keys.len() {
+                let q = keys[i];
+                keys[j] = q;
+                j += usize::from(bucket(q) == b);
+            }
+            keys.truncate(j);
+        }
+        top = shift;
+    }
+    Some(prefix)
+}
+
+/// Median (the upper middle, `v[len / 2]` in [`f32::total_cmp`] order) of the values with these
+/// [`total_order_key`] keys; NaN when there is none.
+fn median(keys: &mut Vec<u32>) -> f64 {
+    let m = keys.len() / 2;
+    select_nth_key(keys, m).map_or(f64::NAN, |k| from_total_order_key(k) as f64)
 }
 
 /// Measures the plausibility of `frame` inside its workspace (see the module docs).
@@ -118,30 +185,46 @@ pub fn assess_frame(
     let (w, h) = (frame.width(), frame.height());
     let d = frame.depth().data();
     let n_ws = frame.workspace_pixel_count().max(1);
-    // Sub-sample rows for the statistics: at most ~200 rows.
+    // Sub-sample rows for the statistics: at most ~200 rows. The sampled depths and steps are
+    // kept as their total-order keys (for the radix medians).
     let row_step = (h / 200).max(1);
-    let mut vals: Vec<f32> = Vec::new();
-    let mut steps: Vec<f32> = Vec::new();
+    let sampled_px = h.div_ceil(row_step) as usize * w as usize;
+    // Written branch-free: every candidate is stored at the next free place, which advances
+    // only when the candidate counts.
+    let mut vals: Vec<u32> = vec![0; sampled_px];
+    let mut steps: Vec<u32> = vec![0; sampled_px];
+    let (mut n_vals, mut n_steps) = (0usize, 0usize);
     let mut valid = 0usize;
-    for v in 0..h {
-        let sampled = v % row_step == 0;
-        let mut prev: Option<f32> = None;
-        for u in 0..w {
-            let z = d[(v * w + u) as usize];
-            if z.is_nan() || !frame.in_workspace(u, v) {
-                prev = None;
-                continue;
-            }
-            valid += 1;
-            if sampled {
-                vals.push(z);
-                if let Some(p) = prev {
-                    steps.push((z - p).abs());
-                }
-            }
-            prev = Some(z);
+    for (v, row) in d.chunks_exact(w as usize).enumerate() {
+        let v = v as u32;
+        if !v.is_multiple_of(row_step) {
+            valid += frame.valid_in_row(v, row);
+            continue;
         }
+        let r = frame.workspace_row(v);
+        let (lo, hi) = (r.lo as usize, r.hi as usize);
+        if lo >= hi {
+            continue;
+        }
+        let before = n_vals;
+        // A pixel counts when its depth is valid and it is in the workspace; a step is between
+        // two horizontally adjacent pixels that both count.
+        let mut prev: Option<f32> = None;
+        for u in lo..hi {
+            let z = row[u];
+            let ok = !z.is_nan() && r.mask.is_none_or(|m| m[u]);
+            vals[n_vals] = total_order_key(z);
+            n_vals += usize::from(ok);
+            if let Some(p) = prev {
+                steps[n_steps] = total_order_key((z - p).abs());
+                n_steps += usize::from(ok);
+            }
+            prev = ok.then_some(z);
+        }
+        valid += n_vals - before;
     }
+    vals.truncate(n_vals);
+    steps.truncate(n_steps);
     let valid_fraction = valid as f64 / n_ws as f64;
     if valid < params.min_valid_pixels || valid_fraction < params.min_valid_fraction {
         return Err(Error::Implausible(format!(
@@ -191,13 +274,15 @@ pub fn assess_frame(
     let band = params.support_band_m as f32;
     let (mut on, mut sq, mut known) = (0usize, 0f64, 0usize);
     for v in (0..h).step_by(row_step as usize) {
-        for u in 0..w {
-            let i = (v * w + u) as usize;
-            if d[i].is_nan() || !frame.in_workspace(u, v) {
+        let r = frame.workspace_row(v);
+        let i0 = (v * w) as usize;
+        for u in r.lo as usize..r.hi as usize {
+            let (z, s) = (d[i0 + u], sd[i0 + u]);
+            if z.is_nan() || r.mask.is_some_and(|m| !m[u]) {
                 continue;
             }
             known += 1;
-            let hgt = sd[i] - d[i];
+            let hgt = s - z;
             if hgt.abs() <= band {
                 on += 1;
                 sq += (hgt as f64) * (hgt as f64);
@@ -251,4 +336,166 @@ pub fn assess_frame(
         ));
     }
     Ok((quality, warnings))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{CameraIntrinsics, DepthImage, Mask, PixelRect, RgbImage, Workspace};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn radix_selection_matches_select_nth_unstable() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let specials = [
+            0.0f32,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MIN_POSITIVE,
+            1e-40,
+            -1e-40,
+            0.7,
+        ];
+        for n in [1usize, 2, 3, 5, 8, 100, 1001, 20_000] {
+            for kind in 0..4 {
+                let v: Vec<f32> = (0..n)
+                    .map(|i| match kind {
+                        0 => rng.gen_range(0.3..1.5),
+                        1 => rng.gen_range(-2.0..2.0),
+                        // Quantised depths: long runs of equal values.
+                        2 => (rng.gen_range(650..660) as f32) * 1e-3,
+                        _ => specials[i % specials.len()] * if i % 3 == 0 { 1.0 } else { 2.0 },
+                    })
+                    .collect();
+                for k in [0, n / 3, n / 2, n - 1] {
+                    let mut sorted = v.clone();
+                    sorted.select_nth_unstable_by(k, f32::total_cmp);
+                    let mut keys: Vec<u32> = v.iter().map(|&x| total_order_key(x)).collect();
+                    let got = from_total_order_key(select_nth_key(&mut keys, k).unwrap());
+                    assert_eq!(
+                        got.to_bits(),
+                        sorted[k].to_bits(),
+                        "n {n} kind {kind} k {k}"
+                    );
+                }
+                let mut keys: Vec<u32> = v.iter().map(|&x| total_order_key(x)).collect();
+                assert_eq!(select_nth_key(&mut keys, n), None);
+            }
+        }
+        for x in specials {
+            assert_eq!(
+                from_total_order_key(total_order_key(x)).to_bits(),
+                x.to_bits()
+            );
+        }
+    }
+
+    /// The measurements as they were made before the per-row passes (the reference).
+    fn reference(frame: &RgbdFrame, params: &PlausibilityParams) -> [f64; 7] {
+        let (w, h) = (frame.width(), frame.height());
+        let d = frame.depth().data();
+        let row_step = (h / 200).max(1);
+        let (mut vals, mut steps, mut valid) = (Vec::new(), Vec::new(), 0usize);
+        for v in 0..h {
+            let mut prev: Option<f32> = None;
+            for u in 0..w {
+                let z = d[(v * w + u) as usize];
+                if z.is_nan() || !frame.in_workspace(u, v) {
+                    prev = None;
+                    continue;
+                }
+                valid += 1;
+                if v % row_step == 0 {
+                    vals.push(z);
+                    if let Some(p) = prev {
+                        steps.push((z - p).abs());
+                    }
+                }
+                prev = Some(z);
+            }
+        }
+        let median = |v: &mut Vec<f32>| {
+            if v.is_empty() {
+                return f64::NAN;
+            }
+            let m = v.len() / 2;
+            v.select_nth_unstable_by(m, f32::total_cmp);
+            v[m] as f64
+        };
+        let sd = frame.support().unwrap().depth();
+        let (mut on, mut sq, mut known) = (0usize, 0f64, 0usize);
+        for v in (0..h).step_by(row_step as usize) {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if d[i].is_nan() || !frame.in_workspace(u, v) {
+                    continue;
+                }
+                known += 1;
+                let hgt = sd[i] - d[i];
+                if hgt.abs() <= params.support_band_m as f32 {
+                    on += 1;
+                    sq += (hgt as f64) * (hgt as f64);
+                }
+            }
+        }
+        [
+            valid as f64,
+            median(&mut vals),
+            median(&mut steps),
+            on as f64 / known.max(1) as f64,
+            if on > 0 {
+                (sq / on as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            vals.len() as f64,
+            steps.len() as f64,
+        ]
+    }
+
+    #[test]
+    fn measurements_match_the_reference_on_every_workspace_kind() {
+        let (w, h) = (203u32, 417u32);
+        let k = CameraIntrinsics::new(500.0, 500.0, 100.0, 200.0, w, h).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let z: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (u, v) = (i % w, i / w);
+                if rng.gen_range(0.0..1.0) < 0.1 {
+                    0.0
+                } else if (u / 17 + v / 13) % 4 == 0 {
+                    0.62 + (u % 5) as f32 * 1e-3
+                } else {
+                    0.7 + 1e-4 * v as f32 + rng.gen_range(-0.002f32..0.002)
+                }
+            })
+            .collect();
+        let f = RgbdFrame::new(
+            RgbImage::new(w, h),
+            DepthImage::from_metres(w, h, z).unwrap(),
+            k,
+        )
+        .unwrap();
+        let mask = Mask::new(w, h, (0..w * h).map(|i| (i / 3 + i / w) % 5 != 0).collect()).unwrap();
+        let params = PlausibilityParams::default();
+        for fr in [
+            f.clone(),
+            f.clone()
+                .with_workspace(Workspace::Rect(PixelRect::new(3, 1, 150, 500).unwrap()))
+                .unwrap(),
+            f.with_workspace(Workspace::Mask(mask)).unwrap(),
+        ] {
+            let [valid, median_depth, median_step, support, residual, ..] = reference(&fr, &params);
+            let (q, _) = assess_frame(&fr, &params).unwrap();
+            assert_eq!(q.valid_pixels as f64, valid);
+            assert_eq!(q.median_depth_m.to_bits(), median_depth.to_bits());
+            assert_eq!(q.median_step_m.to_bits(), median_step.to_bits());
+            assert_eq!(q.support_fraction.to_bits(), support.to_bits());
+            assert_eq!(q.support_residual_m.to_bits(), residual.to_bits());
+        }
+    }
 }
