@@ -16,6 +16,7 @@
 use crate::error::{Error, ParamError, Result};
 use crate::frame::RgbdFrame;
 use crate::geometry::{Mask, PixelRect, Workspace};
+use crate::quality::{from_total_order_key, select_nth_key, total_order_key};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of [`detect_workspace`], metric.
@@ -172,25 +173,59 @@ pub fn detect_workspace(
     let mut cell_floor = vec![0u32; (cw * ch) as usize];
     let mut cell_raised = vec![0u32; (cw * ch) as usize];
     let (mut n_valid, mut n_floor) = (0usize, 0usize);
-    let mut floor_depths: Vec<f32> = Vec::new();
+    // Support depths of every 7th floor pixel (by index), as total-order keys for the median.
+    let mut floor_keys: Vec<u32> = Vec::new();
+    let mut flags: Vec<u16> = Vec::with_capacity(w as usize);
     for v in 0..h {
-        for u in 0..w {
-            let i = (v * w + u) as usize;
-            let z = depth[i];
-            if z.is_nan() || !frame.in_workspace(u, v) {
-                continue;
+        let r = frame.workspace_row(v);
+        if r.lo >= r.hi {
+            continue;
+        }
+        let row0 = (v * w) as usize;
+        let (zr, sr) = (&depth[row0..][..w as usize], &sd[row0..][..w as usize]);
+        let cell_row = ((v / b) * cw) as usize;
+        let (lo, hi) = (r.lo as usize, r.hi as usize);
+        // Per pixel of the row's workspace span: 1 when floor, 256 when raised (a NaN depth or
+        // support gives a NaN height, which is neither). A cell's sum of at most 16 pixels
+        // holds both counts, one per byte.
+        let flag = |(&z, &s): (&f32, &f32)| {
+            let hgt = s - z;
+            u16::from(hgt.abs() <= band) | (u16::from(hgt > wall_h) << 8)
+        };
+        flags.clear();
+        match r.mask {
+            None => {
+                flags.extend(zr[lo..hi].iter().zip(&sr[lo..hi]).map(flag));
+                n_valid += zr[lo..hi].iter().filter(|z| !z.is_nan()).count();
             }
-            n_valid += 1;
-            let hgt = sd[i] - z;
-            if hgt > wall_h {
-                cell_raised[((v / b) * cw + u / b) as usize] += 1;
+            Some(m) => {
+                let m = &m[lo..hi];
+                flags.extend(
+                    zr[lo..hi]
+                        .iter()
+                        .zip(&sr[lo..hi])
+                        .zip(m)
+                        .map(|(p, &k)| flag(p) * u16::from(k)),
+                );
+                n_valid += zr[lo..hi]
+                    .iter()
+                    .zip(m)
+                    .filter(|&(z, &k)| k && !z.is_nan())
+                    .count();
             }
-            if hgt.abs() <= band {
-                n_floor += 1;
-                cell_floor[((v / b) * cw + u / b) as usize] += 1;
-                if i.is_multiple_of(7) {
-                    floor_depths.push(sd[i]);
-                }
+        }
+        for cx in r.lo / b..=(r.hi - 1) / b {
+            let (u0, u1) = ((cx * b).max(r.lo) as usize, (cx * b + b).min(r.hi) as usize);
+            let sum: u16 = flags[u0 - lo..u1 - lo].iter().sum();
+            let (nf, nr) = (u32::from(sum & 0xff), u32::from(sum >> 8));
+            n_floor += nf as usize;
+            cell_raised[cell_row + cx as usize] += nr;
+            cell_floor[cell_row + cx as usize] += nf;
+        }
+        // The floor pixels whose index is a multiple of 7.
+        for u in ((7 - row0 % 7) % 7..w as usize).step_by(7) {
+            if (sr[u] - zr[u]).abs() <= band && r.contains(u as u32) {
+                floor_keys.push(total_order_key(sr[u]));
             }
         }
     }
@@ -213,13 +248,15 @@ pub fn detect_workspace(
         pts.extend([[x0, y0], [x0, y1], [x1, y0], [x1, y1]]);
     }
     let hull = convex_hull(pts);
-    if hull.len() < 3 || floor_depths.is_empty() {
+    let m = floor_keys.len() / 2;
+    let floor_key = select_nth_key(&mut floor_keys, m).filter(|_| hull.len() >= 3);
+    let Some(floor_key) = floor_key else {
         return Err(Error::EmptyScene(
             "no part of the frame lies on the support: cannot detect a workspace".into(),
         ));
-    }
-    floor_depths.sort_by(f32::total_cmp);
-    let floor_depth = floor_depths[floor_depths.len() / 2] as f64;
+    };
+    // The median of the sampled floor depths (the upper middle).
+    let floor_depth = from_total_order_key(floor_key) as f64;
     let k = frame.intrinsics();
     let to_px = |m: f64| m * k.fx.min(k.fy) / floor_depth;
     let planes = half_planes(&hull);
@@ -234,13 +271,19 @@ pub fn detect_workspace(
         vec![0usize; n_edges],
         vec![0usize; n_edges],
     );
+    // The hull's columns in each row (no margins).
+    let hull_rows: Vec<Option<(u32, u32)>> = (0..h)
+        .map(|v| row_interval(&planes, &zero, v as f64, w))
+        .collect();
     for v in 0..h {
         let Some((a, z)) = row_interval(&planes, &ring_margins, v as f64, w) else {
             continue;
         };
-        let inner = row_interval(&planes, &zero, v as f64, w);
-        for u in a..=z {
-            if inner.is_some_and(|(l, r)| u >= l && u <= r) || !frame.in_workspace(u, v) {
+        // The ring's columns are those of [a, z] outside the hull's [l, r].
+        let (l, r) = hull_rows[v as usize].unwrap_or((u32::MAX, u32::MAX - 1));
+        let ws = frame.workspace_row(v);
+        for u in (a..(z + 1).min(l)).chain((r + 1).max(a)..z + 1) {
+            if !ws.contains(u) {
                 continue;
             }
             let (x, y) = (u as f64, v as f64);
@@ -283,6 +326,8 @@ pub fn detect_workspace(
         0.0
     };
     let margin_px = to_px(params.wall_margin_m);
+    // The hull shrunk by `margin` along the walled edges, inside the frame's workspace; and its
+    // number of pixels.
     let build = |margin: f64| {
         let margins: Vec<f64> = walled
             .iter()
@@ -290,13 +335,23 @@ pub fn detect_workspace(
             .collect();
         let mut m = Mask::filled(w, h, false);
         let mut n = 0usize;
-        for v in 0..h {
-            if let Some((a, z)) = row_interval(&planes, &margins, v as f64, w) {
-                for u in a..=z {
-                    if frame.in_workspace(u, v) {
-                        m.set(u, v, true);
-                        n += 1;
-                    }
+        for (v, out) in m.data_mut().chunks_exact_mut(w as usize).enumerate() {
+            let Some((a, z)) = row_interval(&planes, &margins, v as f64, w) else {
+                continue;
+            };
+            let ws = frame.workspace_row(v as u32);
+            let (a, z1) = (a.max(ws.lo) as usize, (z + 1).min(ws.hi) as usize);
+            if a >= z1 {
+                continue;
+            }
+            match ws.mask {
+                None => {
+                    out[a..z1].fill(true);
+                    n += z1 - a;
+                }
+                Some(k) => {
+                    out[a..z1].copy_from_slice(&k[a..z1]);
+                    n += k[a..z1].iter().filter(|&&x| x).count();
                 }
             }
         }
@@ -312,30 +367,34 @@ pub fn detect_workspace(
     if params.exclude_border_blobs {
         // Seeds and flood inside the hull without margins (the margins keep the interior off the
         // border), the cut inside the interior.
-        let hull_mask = if margin_used > 0.0 {
-            build(0.0).0
-        } else {
-            mask.clone()
+        let in_hull = |u: u32, v: u32| {
+            hull_rows[v as usize].is_some_and(|(l, r)| u >= l && u <= r) && frame.in_workspace(u, v)
         };
-        let blob = border_blobs(&hull_mask, &cell_raised, b, cw, ch, (w, h), &cell_px);
-        let r = (margin_used / b as f64).ceil() as i64;
-        let mut cut = vec![false; blob.len()];
+        let blob = border_blobs(&in_hull, &cell_raised, b, cw, ch, (w, h), &cell_px);
+        // The blob cells dilated by r cells (a square), one direction at a time.
+        let r = (margin_used / b as f64).ceil() as usize;
+        let (cwu, chu) = (cw as usize, ch as usize);
+        let mut wide = vec![false; blob.len()];
         for (i, _) in blob.iter().enumerate().filter(|(_, x)| **x) {
-            let (x, y) = ((i as u32 % cw) as i64, (i as u32 / cw) as i64);
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let (xx, yy) = (x + dx, y + dy);
-                    if xx >= 0 && yy >= 0 && xx < cw as i64 && yy < ch as i64 {
-                        cut[(yy * cw as i64 + xx) as usize] = true;
-                    }
-                }
+            let (x, y) = (i % cwu, i / cwu);
+            wide[y * cwu + x.saturating_sub(r)..=y * cwu + (x + r).min(cwu - 1)].fill(true);
+        }
+        let mut cut = vec![false; blob.len()];
+        for (i, _) in wide.iter().enumerate().filter(|(_, x)| **x) {
+            let (x, y) = (i % cwu, i / cwu);
+            for yy in y.saturating_sub(r)..=(y + r).min(chu - 1) {
+                cut[yy * cwu + x] = true;
             }
         }
-        for v in 0..h {
-            for u in 0..w {
-                if cut[((v / b) * cw + u / b) as usize] && mask.get(u, v) {
-                    mask.set(u, v, false);
-                    border_blob_pixels += 1;
+        // Every interior pixel of a cut cell leaves the interior.
+        for (v, out) in mask.data_mut().chunks_exact_mut(w as usize).enumerate() {
+            let cut_row = &cut[(v as u32 / b * cw) as usize..][..cw as usize];
+            for (cx, _) in cut_row.iter().enumerate().filter(|(_, c)| **c) {
+                let u0 = cx * b as usize;
+                let u1 = (u0 + b as usize).min(w as usize);
+                for o in &mut out[u0..u1] {
+                    border_blob_pixels += usize::from(*o);
+                    *o = false;
                 }
             }
         }
@@ -348,8 +407,8 @@ pub fn detect_workspace(
         }
         n_in -= border_blob_pixels;
     }
-    let bounds = Workspace::Mask(mask.clone())
-        .bounds(w, h)
+    let bounds = mask
+        .bounds()
         .ok_or_else(|| Error::EmptyScene("the detected workspace holds no pixel".into()))?;
     Ok(DetectedWorkspace {
         kind: if wall_fraction >= 0.5 {
@@ -370,10 +429,10 @@ pub fn detect_workspace(
     })
 }
 
-/// Cells of raised regions inside `mask` that are 4-connected to a raised cell on the image
+/// Cells of raised regions inside `inside` (tested at the cell centres) that are 4-connected to a raised cell on the image
 /// border (a cell is raised when at least half of its pixels are).
 fn border_blobs(
-    mask: &Mask,
+    inside: &dyn Fn(u32, u32) -> bool,
     cell_raised: &[u32],
     b: u32,
     cw: u32,
@@ -386,7 +445,7 @@ fn border_blobs(
         .map(|i| {
             let (x, y) = (i % cw, i / cw);
             let (cu, cv) = ((x * b + b / 2).min(w - 1), (y * b + b / 2).min(h - 1));
-            2 * cell_raised[i as usize] >= cell_px(x, y) && mask.get(cu, cv)
+            2 * cell_raised[i as usize] >= cell_px(x, y) && inside(cu, cv)
         })
         .collect();
     let mut seen = vec![false; n];
@@ -552,6 +611,33 @@ fn row_interval(planes: &[HalfPlane], margins: &[f64], v: f64, width: u32) -> Op
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mask_bounds_match_the_per_pixel_scan() {
+        for (w, h, step) in [
+            (1u32, 1u32, 1usize),
+            (7, 5, 3),
+            (40, 9, 17),
+            (13, 31, 101),
+            (8, 8, 0),
+        ] {
+            let data: Vec<bool> = (0..(w * h) as usize)
+                .map(|i| step > 0 && (i * 7 + 3) % (step + 2) == 0)
+                .collect();
+            let m = Mask::new(w, h, data).unwrap();
+            let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0, 0);
+            for v in 0..h {
+                for u in 0..w {
+                    if m.get(u, v) {
+                        (u0, v0, u1, v1) = (u0.min(u), v0.min(v), u1.max(u + 1), v1.max(v + 1));
+                    }
+                }
+            }
+            let want = (u1 > u0).then_some(PixelRect { u0, v0, u1, v1 });
+            assert_eq!(m.bounds(), want, "{w}x{h} step {step}");
+            assert_eq!(Workspace::Mask(m).bounds(w, h), want);
+        }
+    }
 
     #[test]
     fn hull_of_a_square_with_inner_points() {

@@ -173,6 +173,25 @@ impl Mask {
         }
     }
 
+    /// Smallest rectangle holding every set pixel (`None` when none is set).
+    pub(crate) fn bounds(&self) -> Option<PixelRect> {
+        let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0, 0);
+        if self.width == 0 {
+            return None;
+        }
+        for (v, row) in self.data.chunks_exact(self.width as usize).enumerate() {
+            let Some(first) = row.iter().position(|&x| x) else {
+                continue;
+            };
+            let last = row.iter().rposition(|&x| x).unwrap_or(first);
+            u0 = u0.min(first as u32);
+            u1 = u1.max(last as u32 + 1);
+            v0 = v0.min(v as u32);
+            v1 = v as u32 + 1;
+        }
+        (u1 > u0).then_some(PixelRect { u0, v0, u1, v1 })
+    }
+
     /// Number of set pixels.
     pub fn count(&self) -> usize {
         self.data.iter().filter(|&&b| b).count()
@@ -223,20 +242,7 @@ impl Workspace {
     pub fn bounds(&self, width: u32, height: u32) -> Option<PixelRect> {
         match self {
             Workspace::Rect(r) => r.clipped(width, height),
-            Workspace::Mask(m) => {
-                let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0, 0);
-                for v in 0..m.height {
-                    for u in 0..m.width {
-                        if m.get(u, v) {
-                            u0 = u0.min(u);
-                            v0 = v0.min(v);
-                            u1 = u1.max(u + 1);
-                            v1 = v1.max(v + 1);
-                        }
-                    }
-                }
-                (u1 > u0).then_some(PixelRect { u0, v0, u1, v1 })
-            }
+            Workspace::Mask(m) => m.bounds(),
         }
     }
 }
