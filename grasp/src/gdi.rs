@@ -69,8 +69,10 @@ const ROUND_OFFSET: f64 = (1u64 << 24) as f64 + 0.5;
 pub(crate) struct RectScratch {
     free: Vec<u8>,
     clean: Vec<u8>,
-    palm: Vec<u8>,
     integral: Vec<u32>,
+    /// The palm's hit map and its summed-area table (fitted screen).
+    palm: Vec<u8>,
+    palm_integral: Vec<u32>,
     /// Highest surface (smallest depth) across the plate columns, per row (fitted screen).
     row_top: Vec<f32>,
     /// Depth of every cell (fitted screen; missing depth and outside the image: NaN).
@@ -376,12 +378,19 @@ pub(crate) struct FittedGeometry {
     pub footprint_px: f64,
     /// Palm half length along the axis, pixels.
     pub palm_half_px: f64,
+    /// Band around the palm's footprint that is checked with it, pixels.
+    pub palm_band_px: f64,
     /// GDI+ strip half-width, pixels.
     pub strip_px: f64,
     /// Metres per pixel at the centre's depth.
     pub m_per_px: f64,
     /// Largest share of the palm footprint allowed above the palm.
     pub max_palm_hit: f64,
+    /// Principal point of the camera, pixels: the palm is looked for where the camera sees it
+    /// (at its own depth, not the centre's).
+    pub principal: (f64, f64),
+    /// Depth (camera-z) of the centre, m: the scale of the grid.
+    pub z_c: f32,
     /// How far along the plates the centre may look for the object's ends, pixels (0: no
     /// centring along the plates).
     pub perp_search_px: usize,
@@ -439,9 +448,6 @@ pub(crate) fn score_fitted(
     s.free.clear();
     s.free
         .extend(s.cell_depth.iter().map(|&d| u8::from(d > z_tip)));
-    s.palm.clear();
-    s.palm
-        .extend(s.cell_depth.iter().map(|&d| u8::from(d < z_palm)));
     // The plate's columns: the span test and the surface profile read these.
     let j_lo = (g.half_wid as f64 - g.plate_half_px).round().max(0.0) as usize;
     let j_hi = ((g.half_wid as f64 + g.plate_half_px).round() as usize).min(wid - 1);
@@ -499,16 +505,17 @@ pub(crate) fn score_fitted(
     }
     let gdi = 100.0 * free as f64 / cells as f64;
 
-    // The palm, over the plate width, clipped to the sampled rows.
-    let p0 = row_of(mid - g.palm_half_px).max(0) as usize;
-    let p1 = (row_of(mid + g.palm_half_px).max(0) as usize).min(len - 1);
-    let (mut pc, mut ph) = (0u32, 0u32);
-    for i in p0..=p1 {
-        for j in j_lo..=j_hi {
-            pc += 1;
-            ph += s.palm[i * wid + j] as u32;
-        }
-    }
+    // The palm, over the plate width, where the camera sees it.
+    let centre = (cu + (mid - ic as f64) * cs, cv + (mid - ic as f64) * sn);
+    let (ph, pc) = palm_hits(
+        depth,
+        centre,
+        (sn, cs),
+        g,
+        z_palm,
+        median_radius,
+        (&mut s.palm, &mut s.palm_integral),
+    );
     if pc > 0 && ph as f64 > g.max_palm_hit * pc as f64 {
         return None;
     }
@@ -536,6 +543,57 @@ pub(crate) fn score_fitted(
         second_surface,
         stepped,
     })
+}
+
+/// Cells of the palm's footprint (the plate width across, `palm_half_px` either side of
+/// `centre` along the closing axis, one cell a pixel at the centre's depth) under which the
+/// camera sees a surface above the palm's underside `z_palm`, after the majority filter of
+/// radius `median_radius` (isolated noisy pixels are not an obstacle; a rod three pixels wide
+/// is), and the number of cells. Each cell is looked up where the palm is seen: the palm's
+/// underside lies nearer the camera than the grasped surface, so its image is the grid's
+/// scaled about the principal point by `z_c / z_palm` (a tall object next to an off-axis grasp
+/// is seen further out than the grasp's own surface). Outside the image is unknown and counts
+/// as a hit (a palm sweeping out of the view meets what the camera does not see); missing
+/// depth inside it does not, as before (a sensor's dropouts at edges would otherwise reject
+/// most grasps beside an object).
+fn palm_hits(
+    depth: &DepthImage,
+    centre: (f64, f64),
+    (sn, cs): (f64, f64),
+    g: &FittedGeometry,
+    z_palm: f32,
+    median_radius: u32,
+    (map, integral): (&mut Vec<u8>, &mut Vec<u32>),
+) -> (u32, u32) {
+    let k = if z_palm > 0.0 {
+        f64::from(g.z_c) / f64::from(z_palm)
+    } else {
+        1.0
+    };
+    let (w, h) = (depth.width() as i64, depth.height() as i64);
+    let data = depth.data();
+    let (px, py) = g.principal;
+    let na = (g.palm_half_px + g.palm_band_px).floor() as i64;
+    let nb = (g.plate_half_px + g.palm_band_px).round() as i64;
+    map.clear();
+    for a in -na..=na {
+        let a = a as f64;
+        for b in -nb..=nb {
+            let b = b as f64;
+            let u = px + (centre.0 + a * cs - b * sn - px) * k;
+            let v = py + (centre.1 + a * sn + b * cs - py) * k;
+            let (u, v) = (
+                (u + ROUND_OFFSET) as i64 - ROUND_OFFSET_I,
+                (v + ROUND_OFFSET) as i64 - ROUND_OFFSET_I,
+            );
+            let outside = u < 0 || v < 0 || u >= w || v >= h;
+            map.push(u8::from(outside || data[(v * w + u) as usize] < z_palm));
+        }
+    }
+    let (rows, cols) = ((2 * na + 1) as usize, (2 * nb + 1) as usize);
+    let filtered = Majority::new(map, integral, (rows, cols), median_radius);
+    let hits = (0..rows).map(|i| filtered.row_sum(i)).sum();
+    (hits, (rows * cols) as u32)
 }
 
 /// Walking the highest-surface profile `row_top` out from row `ic` to each end of the run
@@ -1012,5 +1070,93 @@ mod tests {
             connected_rise(&d, (15, 10), f32::NAN, 0.005, 40, &mut s),
             0.0
         );
+    }
+    /// A fitted geometry whose palm is `palm_half` cells long and 5 cells wide, the grid at
+    /// depth `z_c`, principal point `pp`.
+    fn palm_geom(palm_half: f64, z_c: f32, pp: (f64, f64)) -> FittedGeometry {
+        FittedGeometry {
+            half_len: 60,
+            half_wid: 4,
+            plate_half_px: 2.0,
+            max_half_px: 40.0,
+            clearance_px: 4.0,
+            footprint_px: 5.0,
+            palm_half_px: palm_half,
+            palm_band_px: 0.0,
+            strip_px: 2.0,
+            m_per_px: 0.002,
+            max_palm_hit: 0.02,
+            principal: pp,
+            z_c,
+            perp_search_px: 0,
+            split_valley_m: 0.0,
+            lower_step_m: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_palm_is_looked_for_where_the_camera_sees_it() {
+        // A 200 x 100 image, principal point (20, 50); a grasp at u = 120 on a surface at
+        // 0.5 m, closing along v, palm underside at 0.4 m: its image is the grid's scaled by
+        // 0.5 / 0.4 about the principal point, so it is seen around u = 20 + 100 * 1.25 = 145.
+        let (w, h) = (200u32, 100u32);
+        let mut z = vec![0.6f32; (w * h) as usize];
+        // Something above the palm where the palm is seen (u 143..148), not where the grid at
+        // the centre's depth lies (u 118..123).
+        for v in 40..60 {
+            for u in 143..148 {
+                z[(v * w + u) as usize] = 0.3;
+            }
+        }
+        let d = DepthImage::from_metres(w, h, z.clone()).unwrap();
+        let g = palm_geom(20.0, 0.5, (20.0, 50.0));
+        let (sn, cs) = std::f64::consts::FRAC_PI_2.sin_cos();
+        let (mut m, mut ig) = (Vec::new(), Vec::new());
+        let (hits, cells) = palm_hits(&d, (120.0, 50.0), (sn, cs), &g, 0.4, 0, (&mut m, &mut ig));
+        assert_eq!(cells, 41 * 5);
+        assert!(hits as f64 > 0.3 * cells as f64, "{hits} of {cells}");
+        // The same obstacle where the grid lies is not under the palm.
+        let mut z2 = vec![0.6f32; (w * h) as usize];
+        for v in 40..60 {
+            for u in 118..123 {
+                z2[(v * w + u) as usize] = 0.3;
+            }
+        }
+        let d2 = DepthImage::from_metres(w, h, z2).unwrap();
+        assert_eq!(
+            palm_hits(&d2, (120.0, 50.0), (sn, cs), &g, 0.4, 0, (&mut m, &mut ig)).0,
+            0
+        );
+        // The majority filter: one noisy pixel under the palm is not an obstacle, a rod three
+        // pixels wide across it is.
+        let mut z4 = vec![0.6f32; (w * h) as usize];
+        z4[(50 * w + 145) as usize] = 0.3;
+        let d4 = DepthImage::from_metres(w, h, z4.clone()).unwrap();
+        assert_eq!(
+            palm_hits(&d4, (120.0, 50.0), (sn, cs), &g, 0.4, 0, (&mut m, &mut ig)).0,
+            1
+        );
+        assert_eq!(
+            palm_hits(&d4, (120.0, 50.0), (sn, cs), &g, 0.4, 2, (&mut m, &mut ig)).0,
+            0
+        );
+        for v in 48..52 {
+            for u in 140..152 {
+                z4[(v * w + u) as usize] = 0.3;
+            }
+        }
+        let d4 = DepthImage::from_metres(w, h, z4).unwrap();
+        assert!(palm_hits(&d4, (120.0, 50.0), (sn, cs), &g, 0.4, 2, (&mut m, &mut ig)).0 >= 10);
+        // A palm reaching out of the image counts the cells outside as hits; missing depth
+        // inside does not.
+        let mut z3 = vec![0.6f32; (w * h) as usize];
+        z3[(75 * w + 120) as usize] = f32::NAN; // seen at a = -20
+        z3[(75 * w + 121) as usize] = f32::NAN;
+        let d3 = DepthImage::from_metres(w, h, z3).unwrap();
+        let g3 = palm_geom(20.0, 0.5, (120.0, 50.0));
+        let (hits, _) = palm_hits(&d3, (120.0, 90.0), (sn, cs), &g3, 0.4, 0, (&mut m, &mut ig));
+        // Cell a along the axis is seen at v = 50 + 1.25 (40 + a), outside the image (v >= 100)
+        // for a = 0..=20: 21 rows of 5 cells.
+        assert_eq!(hits, 21 * 5);
     }
 }

@@ -102,9 +102,12 @@ pub enum Screen {
 /// plus `clearance_m` on each side. Each finger footprint — the plate thickness plus
 /// `footprint_extra_m` along the axis, the plate width plus `2 x footprint_side_m` across — must
 /// lie below fingertip level: GDI is the free share of the two footprints. The palm, a box
-/// `finger_length_m` above the fingertips spanning the maximum opening plus both plates, must
-/// clear every surface (more than `max_palm_hit` of its footprint above the palm rejects the
-/// rectangle). Missing depth is never free.
+/// `finger_length_m` above the fingertips spanning the maximum opening plus both plates (and
+/// `footprint_side_m` around it), must clear every surface: its footprint is looked up where
+/// the camera sees the palm (at the palm's depth, not the grasped surface's), outside the
+/// image counts as a surface, a majority filter removes isolated noisy pixels, and more than
+/// `max_palm_hit` of what is left rejects the rectangle. Missing depth is never free for a
+/// finger.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct FittedScreen {
@@ -119,7 +122,9 @@ pub struct FittedScreen {
     pub footprint_extra_m: f64,
     /// Safety band on each side of the plate across the closing axis.
     pub footprint_side_m: f64,
-    /// Largest share of the palm footprint allowed above the palm's lowest point.
+    /// Largest share of the palm footprint allowed above the palm's lowest point, after the
+    /// majority filter (`free_median_radius`) that removes isolated noisy pixels. 0: any
+    /// structure left under the palm rejects the rectangle (a rod three pixels wide is one).
     pub max_palm_hit: f64,
     /// The centre slides along the plates to the middle of the object's extent when both ends
     /// lie within this distance (0 = off).
@@ -288,7 +293,8 @@ fn default_min_wall_slope() -> f64 {
 impl Default for FittedScreen {
     /// The simulator's gripper (docs/SIMULATION.md): 0.03 m grasp depth, 3 mm table clearance;
     /// 8 mm clearance and a 10 mm footprint extension (the executor opens 5 mm wider per side);
-    /// 3 mm side band; 2 % palm tolerance for depth noise; centring along the plates within
+    /// 3 mm side band, around the palm too; nothing under the palm after the majority filter
+    /// (the filter, not a share, absorbs depth noise); centring along the plates within
     /// 0.12 m.
     fn default() -> Self {
         FittedScreen {
@@ -297,7 +303,7 @@ impl Default for FittedScreen {
             clearance_m: 0.008,
             footprint_extra_m: 0.01,
             footprint_side_m: 0.003,
-            max_palm_hit: 0.02,
+            max_palm_hit: 0.0,
             centre_search_m: 0.12,
             opening_margin_m: 0.01,
             min_wall_slope: default_min_wall_slope(),

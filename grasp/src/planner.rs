@@ -321,9 +321,12 @@ impl GdiPlanner {
                 clearance_px: px(f.clearance_m),
                 footprint_px,
                 palm_half_px: px(0.5 * gr.max_opening_m + gr.finger_thickness_m),
+                palm_band_px: px(f.footprint_side_m),
                 strip_px: px(p.gdi_plus_half_width_m).max(0.5),
                 m_per_px: zc / frame.intrinsics().mean_focal(),
                 max_palm_hit: f.max_palm_hit,
+                principal: (frame.intrinsics().cx, frame.intrinsics().cy),
+                z_c,
                 perp_search_px: px(f.centre_search_m).round().clamp(0.0, 4096.0) as usize,
                 split_valley_m: if f.max_split_frac < 1.0 {
                     f.max_valley_m
