@@ -654,9 +654,15 @@ pub fn fit_plane_ransac(
             best = Some((score, n, off));
         }
     }
-    let (_, mut n, mut off) = best.ok_or_else(|| {
+    let (_, n, off) = best.ok_or_else(|| {
         Error::EmptyScene("every RANSAC sample was degenerate (collinear points)".into())
     })?;
+    Ok(refine_plane(pts, n, off, thr))
+}
+
+/// The RANSAC winner `n · p = off` refined (two rounds of least squares on the inliers within
+/// `thr`, re-selected each round), oriented toward the camera, with its inlier fraction.
+fn refine_plane(pts: &[Point3<f64>], mut n: Vector3<f64>, mut off: f64, thr: f64) -> Plane {
     // Two refinement rounds: least squares on the inliers, re-select inliers.
     for _ in 0..2 {
         let inl: Vec<&Point3<f64>> = pts
@@ -691,11 +697,11 @@ pub fn fit_plane_ransac(
         .iter()
         .filter(|p| (n.dot(&p.coords) - off).abs() < thr)
         .count();
-    Ok(Plane {
+    Plane {
         normal: n,
         offset: off,
         inlier_fraction: inliers as f64 / pts.len() as f64,
-    })
+    }
 }
 
 #[cfg(test)]
@@ -770,44 +776,8 @@ mod tests {
                 best = Some((score, n, off));
             }
         }
-        let (_, mut n, mut off) = best.ok_or_else(|| Error::EmptyScene("degenerate".into()))?;
-        for _ in 0..2 {
-            let inl: Vec<&Point3<f64>> = pts
-                .iter()
-                .filter(|p| (n.dot(&p.coords) - off).abs() < thr)
-                .collect();
-            if inl.len() < 3 {
-                break;
-            }
-            let mean = inl.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / inl.len() as f64;
-            let mut cov = Matrix3::zeros();
-            for p in &inl {
-                let d = p.coords - mean;
-                cov += d * d.transpose();
-            }
-            let eig = cov.symmetric_eigen();
-            let mut i_min = 0;
-            for i in 1..3 {
-                if eig.eigenvalues[i] < eig.eigenvalues[i_min] {
-                    i_min = i;
-                }
-            }
-            n = eig.eigenvectors.column(i_min).into_owned().normalize();
-            off = n.dot(&mean);
-        }
-        if off > 0.0 {
-            n = -n;
-            off = -off;
-        }
-        let inliers = pts
-            .iter()
-            .filter(|p| (n.dot(&p.coords) - off).abs() < thr)
-            .count();
-        Ok(Plane {
-            normal: n,
-            offset: off,
-            inlier_fraction: inliers as f64 / pts.len() as f64,
-        })
+        let (_, n, off) = best.ok_or_else(|| Error::EmptyScene("degenerate".into()))?;
+        Ok(refine_plane(pts, n, off, thr))
     }
 
     /// A tilted table with boxes of several heights, noise and holes.
