@@ -626,18 +626,9 @@ pub fn fit_plane_ransac(
     }
     let mut best: Option<(i64, Vector3<f64>, f64)> = None;
     for _ in 0..params.iterations {
-        let a = pts[rng.gen_range(0..pts.len())];
-        let b = pts[rng.gen_range(0..pts.len())];
-        let c = pts[rng.gen_range(0..pts.len())];
-        let n = (b - a).cross(&(c - a));
-        let norm = n.norm();
-        if norm < 1e-12 {
+        let Some((n, off)) = hypothesis(pts, &mut *rng) else {
             continue;
-        }
-        let n = n / norm;
-        let off = n.dot(&a.coords);
-        // Orient toward the camera so that "behind" (farther than the plane) is negative.
-        let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
+        };
         // A support has objects on top of it, not under it: points well behind a hypothesis
         // count against it (this keeps the top of a large box from passing for the table).
         // Scored in blocks; a hypothesis stops as soon as it cannot beat the best one any more
@@ -658,6 +649,23 @@ pub fn fit_plane_ransac(
         Error::EmptyScene("every RANSAC sample was degenerate (collinear points)".into())
     })?;
     Ok(refine_plane(pts, n, off, thr))
+}
+
+/// A RANSAC hypothesis: the plane through three random points of `pts`, its normal oriented
+/// toward the camera so that "behind" (farther than the plane) is negative; `None` when the
+/// three are collinear.
+fn hypothesis(pts: &[Point3<f64>], rng: &mut impl Rng) -> Option<(Vector3<f64>, f64)> {
+    let a = pts[rng.gen_range(0..pts.len())];
+    let b = pts[rng.gen_range(0..pts.len())];
+    let c = pts[rng.gen_range(0..pts.len())];
+    let n = (b - a).cross(&(c - a));
+    let norm = n.norm();
+    if norm < 1e-12 {
+        return None;
+    }
+    let n = n / norm;
+    let off = n.dot(&a.coords);
+    Some(if off > 0.0 { (-n, -off) } else { (n, off) })
 }
 
 /// The RANSAC winner `n · p = off` refined (two rounds of least squares on the inliers within
@@ -754,17 +762,9 @@ mod tests {
         let scored: Vec<Point3<f64>> = pts.iter().step_by(score_stride).copied().collect();
         let mut best: Option<(i64, Vector3<f64>, f64)> = None;
         for _ in 0..params.iterations {
-            let a = pts[rng.gen_range(0..pts.len())];
-            let b = pts[rng.gen_range(0..pts.len())];
-            let c = pts[rng.gen_range(0..pts.len())];
-            let n = (b - a).cross(&(c - a));
-            let norm = n.norm();
-            if norm < 1e-12 {
+            let Some((n, off)) = hypothesis(pts, &mut *rng) else {
                 continue;
-            }
-            let n = n / norm;
-            let off = n.dot(&a.coords);
-            let (n, off) = if off > 0.0 { (-n, -off) } else { (n, off) };
+            };
             let (mut inl, mut behind) = (0usize, 0usize);
             for p in &scored {
                 let s = n.dot(&p.coords) - off;
