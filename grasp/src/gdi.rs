@@ -443,8 +443,8 @@ pub(crate) fn score_fitted(
         });
         s.sampled = Some(key);
     }
-    // free: surface below fingertip level (NaN and outside the image are not free);
-    // palm: a known surface above the palm's underside.
+    // free: surface below fingertip level (NaN and outside the image are not free). The palm
+    // is looked up separately, where the camera sees it (`palm_hits`).
     s.free.clear();
     s.free
         .extend(s.cell_depth.iter().map(|&d| u8::from(d > z_tip)));
