@@ -59,6 +59,12 @@ pub(crate) struct RectScore {
     /// (onto another surface, or into a gap or the table that the run spans): the run's end
     /// is then not one clean wall of the grasped object.
     pub stepped: bool,
+    /// How far the object's face under each plate is from parallel to it (fitted screen; 0
+    /// otherwise): on each side, the spread over the plate's columns of where each column
+    /// last meets the object inside the run, the larger of the two sides (m). A plate
+    /// closing on a face at an angle meets it at one corner first; the squeeze turns the
+    /// object, and it slips out or squeezes out of the plates.
+    pub face_skew_m: f64,
 }
 
 const ROUND_OFFSET_I: i64 = 1 << 24;
@@ -211,6 +217,7 @@ pub(crate) fn score_rect(
         lower_m: None,
         second_surface: false,
         stepped: false,
+        face_skew_m: 0.0,
     })
 }
 
@@ -542,7 +549,36 @@ pub(crate) fn score_fitted(
         lower_m,
         second_surface,
         stepped,
+        face_skew_m: face_skew(&grid, (j_lo, j_hi), (lo, ic, hi)) as f64 * g.m_per_px,
     })
+}
+
+/// [`RectScore::face_skew_m`] in cells: on each side of the centre row `ic`, the outermost
+/// row of the run `lo..=hi` in which each plate column `j_lo..=j_hi` is blocked (not free),
+/// the spread of those rows over the columns that meet the object on that side, the larger
+/// of the two sides.
+fn face_skew(
+    grid: &Majority<'_>,
+    (j_lo, j_hi): (usize, usize),
+    (lo, ic, hi): (usize, usize, usize),
+) -> usize {
+    // Rows from the run's end toward the centre; the outermost blocked one per column.
+    let spread = |outer: usize, toward: isize| {
+        let (mut near, mut far) = (usize::MAX, 0usize);
+        let len = outer.abs_diff(ic);
+        for j in j_lo..=j_hi {
+            if let Some(t) = (0..=len).find(|&t| {
+                let i = (outer as isize + toward * t as isize) as usize;
+                grid.at(i, j) == 0
+            }) {
+                let d = len - t;
+                near = near.min(d);
+                far = far.max(d);
+            }
+        }
+        far.saturating_sub(near)
+    };
+    spread(lo, 1).max(spread(hi, -1))
 }
 
 /// Cells of the palm's footprint (the plate width across, `palm_half_px` either side of

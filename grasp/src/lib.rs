@@ -46,6 +46,7 @@ mod gdi;
 pub mod kmeans;
 mod params;
 mod planner;
+mod segment;
 
 pub use error::{GraspError, Result};
 pub use params::{

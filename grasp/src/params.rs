@@ -82,6 +82,9 @@ pub enum Refinement {
 /// How a rectangle is screened for collisions and how wide the gripper opens.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+// The parameters stay `Copy` (a planner copies them once); a boxed variant would not be, and
+// the few hundred bytes of the fitted screen are copied once per planner, never per frame.
+#[allow(clippy::large_enum_variant)]
 pub enum Screen {
     /// The paper's GDI: the rectangle spans the maximum opening, the finger landing zones are the
     /// cells beyond LCT from the centre, a cell is free when it lies more than HCT below the
@@ -211,10 +214,11 @@ pub struct FittedScreen {
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
     /// tests, those whose grasped surface is connected — without a gap down to a lower surface,
     /// within `rise_radius_m` of the centre — to a surface more than this higher go after
-    /// the others (m; 0 = off). Such a surface is most often an object resting or leaning on
+    /// the others that pass with finger footprints at least as free (GDI; m; 0 = off). Such a surface is most often an object resting or leaning on
     /// the target, which the lift takes along — a multi-pick — or which tips into the plates.
     /// Grasping the higher object first takes the pile apart from the top. Off by default:
-    /// at 0.015 m it cut slips in the lift by a third but added as many descent collisions on
+    /// at 0.015 m, when it still moved such grasps behind every passing one whatever their
+    /// GDI, it cut slips in the lift by a third but added as many descent collisions on
     /// neighbours, and multi-picks did not fall measurably (docs/EXPERIMENTS.md).
     #[serde(default = "default_max_rise")]
     pub max_rise_m: f64,
@@ -228,6 +232,50 @@ pub struct FittedScreen {
     /// See `max_rise_m`: how many of the best candidates are checked.
     #[serde(default = "default_rise_checks")]
     pub rise_checks: usize,
+    /// Centred first: a grasp that passes the side tests but whose closing axis passes
+    /// farther than this share of the object's half extent along the plates from the centre
+    /// of the object's visible part goes after the others that pass with finger footprints
+    /// at least as free (GDI; 0 = off). The lift hangs the object's weight on the axis
+    /// through the two contacts, and only the friction over the plates' small contact patch
+    /// resists the turn: off-centre grasps slip. The object is the depth-connected segment
+    /// of the object mask under the grasp centre (neighbouring pixels within
+    /// `segment_step_m` in depth); its centre and extent come from the segment's metric
+    /// moments (half extent √3 σ along the plates).
+    #[serde(default)]
+    pub max_centre_offset: f64,
+    /// See `max_centre_offset`: offsets below this are always centred (m).
+    #[serde(default = "default_min_centre_offset")]
+    pub min_centre_offset_m: f64,
+    /// See `max_centre_offset`: neighbouring pixels of one segment differ by at most this
+    /// in depth (m).
+    #[serde(default = "default_segment_step")]
+    pub segment_step_m: f64,
+    /// Grasps where the object's face under a plate is farther than this from parallel to
+    /// the plate — on one side, the rows where the plate's columns last meet the object
+    /// spread over more than this along the closing axis — go after every other grasp that
+    /// passes the side tests with finger footprints at least as free (GDI), so that the
+    /// choice never moves to a grasp likelier to land on a neighbour (m; 0 = off). A plate
+    /// closing on a face at an angle (a box's corner, a bar crossed obliquely, the flank of
+    /// a round object off its centre) meets it at one corner first, and the squeeze turns
+    /// the object out of the plates or leaves it hanging from one edge.
+    #[serde(default)]
+    pub max_face_skew_m: f64,
+    /// One object between the plates: a grasp that passes the side tests but where more
+    /// than this share of the surface the plates close over (the opening by the plate
+    /// width, above fingertip level) belongs to a second depth-connected segment — another
+    /// object across a depth step, which the plates would close on too — goes after the
+    /// others that pass with finger footprints at least as free (GDI; 0 = off). Segments
+    /// as for `max_centre_offset`.
+    #[serde(default)]
+    pub max_other_segment: f64,
+}
+
+fn default_min_centre_offset() -> f64 {
+    0.01
+}
+
+fn default_segment_step() -> f64 {
+    0.003
 }
 
 fn default_max_rise() -> f64 {
@@ -322,6 +370,11 @@ impl Default for FittedScreen {
             rise_radius_m: default_rise_radius(),
             rise_band_m: default_rise_band(),
             rise_checks: default_rise_checks(),
+            max_centre_offset: 0.0,
+            min_centre_offset_m: default_min_centre_offset(),
+            segment_step_m: default_segment_step(),
+            max_face_skew_m: 0.0,
+            max_other_segment: 0.0,
         }
     }
 }
@@ -346,6 +399,9 @@ impl FittedScreen {
             ("screen.max_rise_m", self.max_rise_m),
             ("screen.rise_radius_m", self.rise_radius_m),
             ("screen.rise_band_m", self.rise_band_m),
+            ("screen.min_centre_offset_m", self.min_centre_offset_m),
+            ("screen.segment_step_m", self.segment_step_m),
+            ("screen.max_face_skew_m", self.max_face_skew_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(ParamError::new(
@@ -389,6 +445,8 @@ impl FittedScreen {
         for (n, v) in [
             ("screen.max_split_frac", self.max_split_frac),
             ("screen.max_palm_hit", self.max_palm_hit),
+            ("screen.max_centre_offset", self.max_centre_offset),
+            ("screen.max_other_segment", self.max_other_segment),
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(ParamError::new(

@@ -6,7 +6,8 @@ use crate::gdi::{
     connected_rise, score_fitted, score_rect,
 };
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
-use crate::params::{AngleMode, FittedScreen, GdiParams, Lct, Refinement, Screen};
+use crate::params::{AngleMode, FittedScreen, GdiParams, GripperGeometry, Lct, Refinement, Screen};
+use crate::segment::Segments;
 use dispick_core::{
     GraspCandidate, GraspPlanner, Mask, Pixel, PixelRect, PlanContext, RgbdFrame, Support,
     Workspace, median_in_place,
@@ -77,6 +78,7 @@ pub struct PlanScratch {
     /// The candidates found so far, in the order they were found.
     ranked: Vec<Ranked>,
     rise: RiseScratch,
+    segments: Segments,
 }
 
 /// A candidate with what the ranking reads besides its scores.
@@ -89,6 +91,9 @@ struct Ranked {
     passes: bool,
     /// How steep those sides are, capped at the screen's `min_wall_slope` (0: paper screen).
     grip: f64,
+    /// Whether a face under a plate is farther from parallel to it than the screen's
+    /// `max_face_skew_m`.
+    skewed: bool,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -515,8 +520,8 @@ impl GdiPlanner {
         let mut rectangles = 0usize;
         let mut rejected = 0usize;
         s.ranked.clear();
-        let (min_wall_slope, max_valley, max_split) = match &p.screen {
-            Screen::Paper => (0.0, f64::INFINITY, 1.0),
+        let (min_wall_slope, max_valley, max_split, max_skew) = match &p.screen {
+            Screen::Paper => (0.0, f64::INFINITY, 1.0, f64::INFINITY),
             Screen::Fitted(f) => (
                 f.min_wall_slope,
                 if f.max_valley_m > 0.0 {
@@ -525,6 +530,11 @@ impl GdiPlanner {
                     f64::INFINITY
                 },
                 f.max_split_frac,
+                if f.max_face_skew_m > 0.0 {
+                    f.max_face_skew_m
+                } else {
+                    f64::INFINITY
+                },
             ),
         };
         let kin = frame.intrinsics();
@@ -760,6 +770,7 @@ impl GdiPlanner {
                                 && r.wall_slope >= min_wall_slope
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
+                            skewed: r.face_skew_m > max_skew,
                             grip: r.wall_slope.min(min_wall_slope),
                         });
                     }
@@ -780,12 +791,16 @@ impl GdiPlanner {
                 .then(a.depth_m.total_cmp(&b.depth_m))
                 .then(x.index.cmp(&y.index))
         });
-        let out = match &p.screen {
-            Screen::Fitted(f) if f.max_rise_m > 0.0 && f.rise_checks > 0 => {
-                top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise)
+        if let Screen::Fitted(f) = &p.screen {
+            passing_late(&mut s.ranked, usize::MAX, |r| r.skewed);
+            if f.max_centre_offset > 0.0 || f.max_other_segment > 0.0 {
+                segment_rules(frame, &mask, f, &p.gripper, &mut s.ranked, &mut s.segments);
             }
-            _ => s.ranked.drain(..).map(|r| r.cand).collect(),
-        };
+            if f.max_rise_m > 0.0 && f.rise_checks > 0 {
+                top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise);
+            }
+        }
+        let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|r| r.cand).collect();
 
         let diag = want_diag.then(|| GdiDiagnostics {
             object_mask: mask,
@@ -812,6 +827,40 @@ impl GdiPlanner {
     }
 }
 
+/// Moves each candidate among the first `checked` of `ranked` (best first) for which `late`
+/// holds behind every other candidate that passes the side tests with finger footprints at
+/// least as free (GDI): a later choice is never one more likely to land on a neighbour. The
+/// order is kept otherwise.
+fn passing_late(ranked: &mut Vec<Ranked>, checked: usize, mut late: impl FnMut(&Ranked) -> bool) {
+    let n_ok = ranked.iter().take_while(|r| r.passes).count();
+    let checked = n_ok.min(checked);
+    let late: Vec<bool> = (0..n_ok).map(|i| i < checked && late(&ranked[i])).collect();
+    if !late.contains(&true) {
+        return;
+    }
+    // Sort key of each passing candidate: its position, or for a late one just past the last
+    // candidate that is not late and whose GDI is at least its own.
+    let key: Vec<f64> = (0..n_ok)
+        .map(|i| {
+            if !late[i] {
+                return i as f64;
+            }
+            let g = ranked[i].cand.gdi;
+            let last = (0..n_ok)
+                .rev()
+                .find(|&j| !late[j] && ranked[j].cand.gdi >= g)
+                .map_or(i, |j| j.max(i));
+            last as f64 + 0.5
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..n_ok).collect();
+    order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(a.cmp(&b)));
+    let rest = ranked.split_off(n_ok);
+    let mut head: Vec<Option<Ranked>> = std::mem::take(ranked).into_iter().map(Some).collect();
+    ranked.extend(order.into_iter().filter_map(|i| head[i].take()));
+    ranked.extend(rest);
+}
+
 /// The ranking `ranked` (best first) with the top of the pile first
 /// ([`FittedScreen::max_rise_m`]): of the first `rise_checks` candidates that pass the side
 /// tests, those with a higher surface connected to theirs move behind every other candidate
@@ -822,32 +871,75 @@ fn top_of_pile_first(
     centre_radius: u32,
     ranked: &mut Vec<Ranked>,
     s: &mut RiseScratch,
-) -> Vec<GraspCandidate> {
-    let n_ok = ranked.iter().take_while(|r| r.passes).count();
-    let checked = n_ok.min(f.rise_checks);
+) {
     let focal = frame.intrinsics().mean_focal();
-    let mut out = Vec::with_capacity(ranked.len());
-    let mut buried = Vec::new();
-    for (i, Ranked { cand: c, .. }) in ranked.drain(..).enumerate() {
-        if i < checked {
-            let radius = (f.rise_radius_m * focal / c.depth_m).round().max(0.0) as usize;
-            let at = (c.center.u.round() as i64, c.center.v.round() as i64);
-            // The surface under the centre itself (it may have slid off the cluster's).
-            let z_s =
-                centre_depth(frame.depth(), at.0, at.1, centre_radius).unwrap_or(c.depth_m as f32);
-            let rise = connected_rise(frame.depth(), at, z_s, f.rise_band_m as f32, radius, s);
-            if f64::from(rise) > f.max_rise_m {
-                buried.push(c);
-                continue;
-            }
-        }
-        if i == n_ok {
-            out.append(&mut buried);
-        }
-        out.push(c);
+    passing_late(ranked, f.rise_checks, |Ranked { cand: c, .. }| {
+        let radius = (f.rise_radius_m * focal / c.depth_m).round().max(0.0) as usize;
+        let at = (c.center.u.round() as i64, c.center.v.round() as i64);
+        // The surface under the centre itself (it may have slid off the cluster's).
+        let z_s =
+            centre_depth(frame.depth(), at.0, at.1, centre_radius).unwrap_or(c.depth_m as f32);
+        let rise = connected_rise(frame.depth(), at, z_s, f.rise_band_m as f32, radius, s);
+        f64::from(rise) > f.max_rise_m
+    });
+}
+
+/// The ranking `ranked` (best first) after the rules that read the depth-connected segments
+/// of the object mask: first, every candidate that passes the side tests but whose plates
+/// would close on more than one segment ([`FittedScreen::max_other_segment`]) moves behind
+/// the others that pass with footprints at least as free; then, the same for those whose
+/// closing axis misses the centre of the object's visible part
+/// ([`FittedScreen::max_centre_offset`]). The order is kept otherwise.
+fn segment_rules(
+    frame: &RgbdFrame,
+    mask: &Mask,
+    f: &FittedScreen,
+    gripper: &GripperGeometry,
+    ranked: &mut Vec<Ranked>,
+    segments: &mut Segments,
+) {
+    if !ranked.first().is_some_and(|r| r.passes) {
+        return;
     }
-    out.append(&mut buried);
-    out
+    let k = frame.intrinsics();
+    segments.label(frame.depth(), mask, k, f.segment_step_m as f32);
+    if f.max_other_segment > 0.0 {
+        let depth = frame.depth();
+        let (w, h) = (i64::from(frame.width()), i64::from(frame.height()));
+        passing_late(ranked, usize::MAX, |Ranked { cand: c, .. }| {
+            // The region the plates close over: the opening by the plate width, where a
+            // surface lies above fingertip level.
+            let z_tip = (c.depth_m + c.grasp_depth_m.unwrap_or(f.grasp_depth_m)) as f32;
+            let px_per_m = k.mean_focal() / c.depth_m;
+            let nt = (0.5 * c.opening_m * px_per_m).round() as i64;
+            let nw = (0.5 * gripper.finger_width_m * px_per_m).round() as i64;
+            let (sn, cs) = c.angle_rad.sin_cos();
+            let cells = (-nt..=nt).flat_map(|t| (-nw..=nw).map(move |b| (t as f64, b as f64)));
+            let px = cells.filter_map(|(t, b)| {
+                let u = (c.center.u + t * cs - b * sn).round() as i64;
+                let v = (c.center.v + t * sn + b * cs).round() as i64;
+                ((0..w).contains(&u) && (0..h).contains(&v) && depth.at_i(u, v) < z_tip)
+                    .then_some((v * w + u) as usize)
+            });
+            segments.second_share(px) > f.max_other_segment
+        });
+    }
+    if f.max_centre_offset > 0.0 {
+        passing_late(ranked, usize::MAX, |Ranked { cand: c, .. }| {
+            let z = c.depth_m;
+            let centre = (
+                (c.center.u - k.cx) * z / k.fx,
+                (c.center.v - k.cy) * z / k.fy,
+            );
+            let (sn, cs) = c.angle_rad.sin_cos();
+            let at = (c.center.u.round() as i64, c.center.v.round() as i64);
+            segments.offset(at, centre, (-sn, cs)).is_some_and(|o| {
+                o.from_axis_m
+                    > f.min_centre_offset_m
+                        .max(f.max_centre_offset * o.half_extent_m)
+            })
+        });
+    }
 }
 
 /// An all-missing depth image is an error, not an empty scene.
@@ -995,6 +1087,7 @@ mod tests {
                 index,
                 passes,
                 grip: 0.0,
+                skewed: false,
             })
             .collect::<Vec<_>>()
         };
@@ -1004,10 +1097,8 @@ mod tests {
         };
         let order = |screen: &FittedScreen| {
             let mut r = ranked();
-            top_of_pile_first(&f, screen, 1, &mut r, &mut RiseScratch::default())
-                .iter()
-                .map(|c| c.score)
-                .collect::<Vec<_>>()
+            top_of_pile_first(&f, screen, 1, &mut r, &mut RiseScratch::default());
+            r.iter().map(|x| x.cand.score).collect::<Vec<_>>()
         };
         assert_eq!(order(&screen), [150.0, 200.0, 190.0, 100.0]);
         // Checks only the first `rise_checks` candidates.
@@ -1025,10 +1116,8 @@ mod tests {
         // Failing candidates are never moved ahead of passing ones.
         let mut r = ranked();
         r[1].passes = false;
-        let got: Vec<f64> = top_of_pile_first(&f, &screen, 1, &mut r, &mut RiseScratch::default())
-            .iter()
-            .map(|c| c.score)
-            .collect();
+        top_of_pile_first(&f, &screen, 1, &mut r, &mut RiseScratch::default());
+        let got: Vec<f64> = r.iter().map(|x| x.cand.score).collect();
         assert_eq!(got, [200.0, 150.0, 190.0, 100.0]);
     }
 }

@@ -639,3 +639,89 @@ fn when_no_grasp_meets_steep_sides_the_steeper_sides_come_first() {
         "the flatter wedge stays available"
     );
 }
+
+/// A 6 cm x 4 cm block 4 cm tall turned 30° on the table, seen from above.
+fn turned_block() -> RgbdFrame {
+    let mut z = vec![TABLE; (W * H) as usize];
+    let (sn, cs) = 30f64.to_radians().sin_cos();
+    for v in 0..H {
+        for u in 0..W {
+            let (du, dv) = (u as f64 - 160.0, v as f64 - 120.0);
+            let (p, q) = (du * cs + dv * sn, -du * sn + dv * cs);
+            if p.abs() <= 15.0 && q.abs() <= 10.0 {
+                z[(v * W + u) as usize] = TABLE - 0.04;
+            }
+        }
+    }
+    height_field(z)
+}
+
+#[test]
+fn plates_meet_faces_not_corners() {
+    let f = turned_block();
+    let planner = |max_face_skew_m: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                max_face_skew_m,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(1),
+            angle_mode: AngleMode::Fixed6,
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    // The closing angle's distance from a face normal (30° or 120°), degrees.
+    let off_face = |c: &GraspCandidate| {
+        let a = c.angle_rad.to_degrees().rem_euclid(90.0);
+        (a - 30.0).abs()
+    };
+    // Without the test, plates closing along u (the first of the six angles) win the tie:
+    // they meet the faces at 30° ...
+    let off = plan(&planner(0.0), &f);
+    assert!(
+        off_face(&off[0]) > 25.0,
+        "{}",
+        off[0].angle_rad.to_degrees()
+    );
+    // ... with it, such a plate meets a face with one corner first (its columns end 1.2 cm
+    // apart): grasps across the faces come first, the others stay behind them.
+    let on = plan(&planner(0.008), &f);
+    assert!(off_face(&on[0]) < 1.0, "{}", on[0].angle_rad.to_degrees());
+    assert!(on.iter().any(|c| off_face(c) > 25.0));
+}
+
+#[test]
+fn plates_close_on_one_object_first() {
+    // Two blocks side by side: a 6 cm x 8 cm one 4 cm tall and, touching it, a 3 cm x 6 cm
+    // one 6 mm lower — a step the lower-object test (8 mm) does not see.
+    let f = frame(
+        &[(120, 100, 150, 140, 0.04), (150, 105, 165, 135, 0.034)],
+        &[],
+    );
+    let planner = |max_other_segment: f64| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                max_other_segment,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(2),
+            angle_mode: AngleMode::Fixed6,
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    // Closing along u (across both blocks) encloses both.
+    let across_both = |c: &GraspCandidate| c.angle_rad.sin().abs() < 0.6 && c.opening_m > 0.075;
+    let off = planner(0.0)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(across_both(&off[0]), "{:?}", off[0]);
+    let on = planner(0.15)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    assert!(!across_both(&on[0]), "{:?}", on[0]);
+    assert!(on.iter().any(across_both), "ranked later, not dropped");
+}
