@@ -267,6 +267,10 @@ impl GraspCause {
 /// Fingers closer than this (m) at the end of closing hold nothing between them.
 pub const EMPTY_CLOSE_OPENING_M: f64 = 0.002;
 
+/// An object counts as lifted only when its centre rose by at least this share of the lift
+/// height with the gripper (docs/SIMULATION.md, "success test").
+pub const LIFTED_RISE_SHARE: f64 = 0.5;
+
 /// What a grasp did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspOutcome {
@@ -800,26 +804,41 @@ impl Gripper {
         }
         let (a, _) = self.finger_state(scene, g);
         let opening = (a[0] + a[1] - p.finger_thickness_m).max(0.0);
+        // Each object's height before the lift: held objects rise with the gripper.
+        let before: Vec<(ObjectId, f64)> = scene
+            .object_ids()
+            .into_iter()
+            .map(|id| Ok((id, scene.object_pose(id)?.translation.vector.z)))
+            .collect::<Result<_>>()?;
         let top = self.lift(scene, g, at, p.lift_height_m)?;
-        let after_lift = self.held(scene, &top)?.len();
+        let after_lift = self.held(scene, &top, &before)?.len();
         let hold_steps = (p.hold_s / dt).round() as usize;
         for _ in 0..hold_steps {
             self.move_palm(scene, g, &top)
                 .map_err(|e| in_phase(e, "hold"))?;
         }
-        let lifted = self.held(scene, &top)?;
+        let lifted = self.held(scene, &top, &before)?;
         Ok((opening, after_lift, lifted))
     }
 
-    /// Objects above the lift threshold whose centre is near the fingers at `top`.
-    fn held(&self, scene: &Scene, top: &Isometry3<f64>) -> Result<Vec<ObjectId>> {
+    /// Objects above the lift threshold whose centre is near the fingers at `top` and that
+    /// rose with the gripper: at least half the lift above their height `before` it (an
+    /// object standing tall on the table, or resting high on the pile, next to the fingers
+    /// is not lifted).
+    fn held(
+        &self,
+        scene: &Scene,
+        top: &Isometry3<f64>,
+        before: &[(ObjectId, f64)],
+    ) -> Result<Vec<ObjectId>> {
         let p = &self.params;
         let inv = top.inverse();
         let mut lifted = Vec::new();
-        for id in scene.object_ids() {
+        for &(id, z0) in before {
             let c = scene.object_pose(id)?.translation.vector;
             let local = inv * Point3::from(c);
             if c.z > p.lifted_min_height_m
+                && c.z - z0 >= LIFTED_RISE_SHARE * p.lift_height_m
                 && local.x.abs() <= p.max_opening_m / 2.0 + 0.05
                 && local.y.abs() <= 0.12
                 && local.z > -0.25

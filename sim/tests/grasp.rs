@@ -6,7 +6,7 @@ use common::{grasp_across, scene_with};
 use dispick_sim::{
     Camera, GraspCause, Gripper, GripperParams, PushCommand, Scene, SceneParams, ycb_library,
 };
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use std::sync::Arc;
 
 #[test]
@@ -147,6 +147,47 @@ fn two_touching_boxes_are_a_multi_pick() {
     let mut lifted = out.lifted.clone();
     lifted.sort();
     assert_eq!(lifted, vec![a, b]);
+}
+
+#[test]
+fn an_object_high_on_the_pile_beside_the_fingers_is_not_lifted() {
+    let camera = Camera::default();
+    let gripper = Gripper::new(GripperParams::default()).unwrap();
+    let lib = ycb_library();
+    let find = |n: &str| Arc::new(lib.iter().find(|s| s.name == n).unwrap().clone());
+    let mut scene = Scene::new(SceneParams::default()).unwrap();
+    // The target: a 50 x 75 x 50 brick at the origin. 3 cm beside it, a wooden block lying
+    // along x (85 mm tall) with a second brick on top: that brick's centre is 0.11 m high,
+    // 0.11 m from the grasp across the closing axis, and the gripper never touches it.
+    let target = scene
+        .add_object(find("foam_brick"), Isometry3::translation(0.0, 0.0, 0.0252))
+        .unwrap();
+    let lying = Isometry3::from_parts(
+        Translation3::new(0.0, 0.11, 0.0426),
+        UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+    );
+    scene.add_object(find("wood_block"), lying).unwrap();
+    let high = scene
+        .add_object(
+            find("foam_brick"),
+            Isometry3::translation(0.0, 0.11, 0.1103),
+        )
+        .unwrap();
+    scene.settle(1.0, 0.005, 0.05).unwrap();
+    let z_high = scene.object_pose(high).unwrap().translation.vector.z;
+    assert!(
+        z_high > 0.10,
+        "the brick on the block stands above 0.10 m: {z_high}"
+    );
+    let cmd = dispick_sim::GraspCommand {
+        point_camera_m: camera.world_to_camera(&Point3::new(0.0, 0.0, 0.05)),
+        angle_rad: 0.0,
+        opening_m: 0.07,
+        grasp_depth_m: None,
+    };
+    let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
+    assert_eq!(out.cause, GraspCause::Success, "{out:?}");
+    assert_eq!(out.lifted, vec![target]);
 }
 
 #[test]
