@@ -792,8 +792,7 @@ impl GdiPlanner {
                 .then(x.index.cmp(&y.index))
         });
         if let Screen::Fitted(f) = &p.screen {
-            passing_late(&mut s.ranked, usize::MAX, |r| r.skewed);
-            if f.max_centre_offset > 0.0 || f.max_other_segment > 0.0 {
+            if f.max_centre_offset > 0.0 || f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 {
                 segment_rules(frame, &mask, f, &p.gripper, &mut s.ranked, &mut s.segments);
             }
             if f.max_rise_m > 0.0 && f.rise_checks > 0 {
@@ -831,15 +830,27 @@ impl GdiPlanner {
 /// holds behind every other candidate that passes the side tests with finger footprints at
 /// least as free (GDI): a later choice is never one more likely to land on a neighbour. The
 /// order is kept otherwise.
-fn passing_late(ranked: &mut Vec<Ranked>, checked: usize, mut late: impl FnMut(&Ranked) -> bool) {
+fn passing_late(ranked: &mut Vec<Ranked>, checked: usize, late: impl FnMut(&Ranked) -> bool) {
+    passing_late_within(ranked, checked, late, |_| 0);
+}
+
+/// [`passing_late`] within groups: a late candidate moves only behind candidates of its own
+/// `group` (the same object: another grasp on it is the alternative, not another object).
+fn passing_late_within(
+    ranked: &mut Vec<Ranked>,
+    checked: usize,
+    mut late: impl FnMut(&Ranked) -> bool,
+    mut group: impl FnMut(&Ranked) -> u32,
+) {
     let n_ok = ranked.iter().take_while(|r| r.passes).count();
     let checked = n_ok.min(checked);
     let late: Vec<bool> = (0..n_ok).map(|i| i < checked && late(&ranked[i])).collect();
     if !late.contains(&true) {
         return;
     }
+    let groups: Vec<u32> = ranked[..n_ok].iter().map(&mut group).collect();
     // Sort key of each passing candidate: its position, or for a late one just past the last
-    // candidate that is not late and whose GDI is at least its own.
+    // candidate of its group that is not late and whose GDI is at least its own.
     let key: Vec<f64> = (0..n_ok)
         .map(|i| {
             if !late[i] {
@@ -848,7 +859,7 @@ fn passing_late(ranked: &mut Vec<Ranked>, checked: usize, mut late: impl FnMut(&
             let g = ranked[i].cand.gdi;
             let last = (0..n_ok)
                 .rev()
-                .find(|&j| !late[j] && ranked[j].cand.gdi >= g)
+                .find(|&j| !late[j] && groups[j] == groups[i] && ranked[j].cand.gdi >= g)
                 .map_or(i, |j| j.max(i));
             last as f64 + 0.5
         })
@@ -903,6 +914,15 @@ fn segment_rules(
     }
     let k = frame.intrinsics();
     segments.label(frame.depth(), mask, k, f.segment_step_m as f32);
+    let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
+    if f.max_face_skew_m > 0.0 {
+        passing_late_within(
+            ranked,
+            usize::MAX,
+            |r| r.skewed,
+            |r| segments.label_at(at(&r.cand)),
+        );
+    }
     if f.max_other_segment > 0.0 {
         let depth = frame.depth();
         let (w, h) = (i64::from(frame.width()), i64::from(frame.height()));

@@ -89,6 +89,14 @@ impl Segments {
         }
     }
 
+    /// The label of the segment under pixel `(u, v)` (`u32::MAX` off the mask).
+    pub(crate) fn label_at(&self, (u, v): (i64, i64)) -> u32 {
+        if u < 0 || v < 0 || u as usize >= self.width || v as usize >= self.height {
+            return NONE;
+        }
+        self.labels[v as usize * self.width + u as usize]
+    }
+
     /// The segment under pixel `(u, v)` seen from a grasp centred at `centre` (camera frame,
     /// metres) whose plates lie along `plate_dir` (unit, camera x-y); `None` off the mask.
     pub(crate) fn offset(
@@ -97,10 +105,7 @@ impl Segments {
         centre: (f64, f64),
         plate_dir: (f64, f64),
     ) -> Option<Offset> {
-        if u < 0 || v < 0 || u as usize >= self.width || v as usize >= self.height {
-            return None;
-        }
-        let l = self.labels[v as usize * self.width + u as usize];
+        let l = self.label_at((u, v));
         let [n, sx, sy, sxx, syy, sxy] = *self.moments.get(l as usize)?;
         let (mx, my) = (sx / n, sy / n);
         let (cxx, cyy, cxy) = (sxx / n - mx * mx, syy / n - my * my, sxy / n - mx * my);
