@@ -265,9 +265,15 @@ pub struct FittedScreen {
     /// width, above fingertip level) belongs to a second depth-connected segment — another
     /// object across a depth step, which the plates would close on too — goes after the
     /// others that pass with finger footprints at least as free (GDI; 0 = off). Segments
-    /// as for `max_centre_offset`.
-    #[serde(default)]
+    /// as for `max_centre_offset`. On the development heaps (seeds 101 / 102, 2000 attempts
+    /// of Grasp-optim-adaptive each) 0.15 cut multi-picks from 41 / 52 to 36 / 44 with the
+    /// other causes unchanged (docs/EXPERIMENTS.md, session 12).
+    #[serde(default = "default_max_other_segment")]
     pub max_other_segment: f64,
+}
+
+fn default_max_other_segment() -> f64 {
+    0.15
 }
 
 fn default_min_centre_offset() -> f64 {
@@ -343,7 +349,8 @@ impl Default for FittedScreen {
     /// 8 mm clearance and a 10 mm footprint extension (the executor opens 5 mm wider per side);
     /// 3 mm side band, around the palm too; nothing under the palm after the majority filter
     /// (the filter, not a share, absorbs depth noise); centring along the plates within
-    /// 0.12 m.
+    /// 0.12 m; a grasp whose plates would close on a second depth-connected segment (more
+    /// than 15 % of the closed-over surface) after the others.
     fn default() -> Self {
         FittedScreen {
             grasp_depth_m: 0.03,
@@ -374,7 +381,7 @@ impl Default for FittedScreen {
             min_centre_offset_m: default_min_centre_offset(),
             segment_step_m: default_segment_step(),
             max_face_skew_m: 0.0,
-            max_other_segment: 0.0,
+            max_other_segment: default_max_other_segment(),
         }
     }
 }

@@ -56,6 +56,22 @@ fn fitted() -> GdiPlanner {
     .unwrap()
 }
 
+/// The default fitted screen with the one-segment rule off: tests of other rules see them alone.
+fn alone() -> FittedScreen {
+    FittedScreen {
+        max_other_segment: 0.0,
+        ..FittedScreen::default()
+    }
+}
+
+fn fitted_k3() -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        k_policy: KPolicy::Fixed(3),
+        ..*fitted().params()
+    })
+    .unwrap()
+}
+
 fn plan(p: &GdiPlanner, f: &RgbdFrame) -> Vec<GraspCandidate> {
     p.plan(f, &PlanContext { k: 1, seed: 3 }).unwrap()
 }
@@ -204,7 +220,7 @@ fn plates_on_a_wedge_rank_after_plates_on_steep_sides() {
     let planner = |min_wall_slope: f64| {
         two_objects(FittedScreen {
             min_wall_slope,
-            ..FittedScreen::default()
+            ..alone()
         })
     };
     let on_ridge = |c: &GraspCandidate| c.center.u < 150.0;
@@ -257,7 +273,7 @@ fn a_dip_inside_the_opening_ranks_after_a_single_surface() {
     let planner = |max_valley_m: f64| {
         two_objects(FittedScreen {
             max_valley_m,
-            ..FittedScreen::default()
+            ..alone()
         })
     };
     let on_pair = |c: &GraspCandidate| c.center.u < 150.0;
@@ -289,7 +305,7 @@ fn a_gap_bridged_by_one_touching_spot_splits_the_run() {
     let planner = |max_split_frac: f64| {
         two_objects(FittedScreen {
             max_split_frac,
-            ..FittedScreen::default()
+            ..alone()
         })
     };
     let on_pair = |c: &GraspCandidate| c.center.u < 150.0;
@@ -463,12 +479,13 @@ fn deepening_does_not_take_in_a_touching_neighbour() {
     }
 }
 
-/// The fitted planner looking for three objects, with the stacked-object step `lower_step_m`.
+/// The fitted planner looking for three objects, with the stacked-object step `lower_step_m`
+/// (and without the one-segment rule).
 fn three_objects_with_lower_step(lower_step_m: f64) -> GdiPlanner {
     GdiPlanner::new(GdiParams {
         screen: Screen::Fitted(FittedScreen {
             lower_step_m,
-            ..FittedScreen::default()
+            ..alone()
         }),
         k_policy: KPolicy::Fixed(3),
         ..*fitted().params()
@@ -587,7 +604,7 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_is_not_deepened() {
     let last = GdiPlanner::new(GdiParams {
         screen: Screen::Fitted(FittedScreen {
             thin_top_last: true,
-            ..FittedScreen::default()
+            ..alone()
         }),
         k_policy: KPolicy::Fixed(3),
         ..*fitted().params()
@@ -595,6 +612,9 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_is_not_deepened() {
     .unwrap()
     .plan(&f, &ctx)
     .unwrap();
+    // The default one-segment rule sees the pad and the box as two surfaces across a 1 cm
+    // step and ranks these grasps after the others as well.
+    let segment = fitted_k3().plan(&f, &ctx).unwrap();
     // The pad's grasps closing along the box (within 60° of it) are the flagged ones.
     let first_along_pad = |c: &[GraspCandidate]| {
         c.iter().position(|c| {
@@ -606,6 +626,8 @@ fn a_pad_too_thin_to_grasp_above_the_box_below_is_not_deepened() {
         first_along_pad(&last).unwrap(),
     );
     assert!(before < 3 && after > before + 3, "{before} -> {after}");
+    let by_segment = first_along_pad(&segment).unwrap();
+    assert!(by_segment > before + 3, "{before} -> {by_segment}");
 }
 
 /// Two gable ridges along v whose faces are both flatter than the screen's `min_wall_slope`:
