@@ -407,6 +407,8 @@ pub(crate) struct FittedGeometry {
     /// A drop of the highest-surface profile by more than this between neighbouring rows of
     /// the run marks a lower object beyond it (m; 0: not measured).
     pub lower_step_m: f32,
+    /// Whether the face skew is measured (0 is reported otherwise).
+    pub face_skew: bool,
 }
 
 /// Scores a rectangle with the fitted screen. `z_tip` is the depth (camera-z) the fingertips
@@ -549,7 +551,11 @@ pub(crate) fn score_fitted(
         lower_m,
         second_surface,
         stepped,
-        face_skew_m: face_skew(&grid, (j_lo, j_hi), (lo, ic, hi)) as f64 * g.m_per_px,
+        face_skew_m: if g.face_skew {
+            face_skew(&grid, (j_lo, j_hi), (lo, ic, hi)) as f64 * g.m_per_px
+        } else {
+            0.0
+        },
     })
 }
 
@@ -1125,6 +1131,7 @@ mod tests {
             principal: pp,
             z_c,
             perp_search_px: 0,
+            face_skew: false,
             split_valley_m: 0.0,
             lower_step_m: 0.0,
         }

@@ -232,22 +232,10 @@ pub struct FittedScreen {
     /// See `max_rise_m`: how many of the best candidates are checked.
     #[serde(default = "default_rise_checks")]
     pub rise_checks: usize,
-    /// Centred first: a grasp that passes the side tests but whose closing axis passes
-    /// farther than this share of the object's half extent along the plates from the centre
-    /// of the object's visible part goes after the others that pass with finger footprints
-    /// at least as free (GDI; 0 = off). The lift hangs the object's weight on the axis
-    /// through the two contacts, and only the friction over the plates' small contact patch
-    /// resists the turn: off-centre grasps slip. The object is the depth-connected segment
-    /// of the object mask under the grasp centre (neighbouring pixels within
-    /// `segment_step_m` in depth); its centre and extent come from the segment's metric
-    /// moments (half extent √3 σ along the plates).
-    #[serde(default)]
-    pub max_centre_offset: f64,
-    /// See `max_centre_offset`: offsets below this are always centred (m).
-    #[serde(default = "default_min_centre_offset")]
-    pub min_centre_offset_m: f64,
-    /// See `max_centre_offset`: neighbouring pixels of one segment differ by at most this
-    /// in depth (m).
+    /// The depth-connected segments of the object mask that `max_other_segment` and the
+    /// face-skew rule read: neighbouring object pixels of one segment differ by at most this
+    /// in depth (m): a steep silhouette between two touching objects separates them, a flat
+    /// top or a gentle slope does not.
     #[serde(default = "default_segment_step")]
     pub segment_step_m: f64,
     /// Grasps where the object's face under a plate is farther than this from parallel to
@@ -264,8 +252,8 @@ pub struct FittedScreen {
     /// than this share of the surface the plates close over (the opening by the plate
     /// width, above fingertip level) belongs to a second depth-connected segment — another
     /// object across a depth step, which the plates would close on too — goes after the
-    /// others that pass with finger footprints at least as free (GDI; 0 = off). Segments
-    /// as for `max_centre_offset`. On the development heaps (seeds 101 / 102, 2000 attempts
+    /// others that pass with finger footprints at least as free (GDI; 0 = off). Segments:
+    /// `segment_step_m`. On the development heaps (seeds 101 / 102, 2000 attempts
     /// of Grasp-optim-adaptive each) 0.15 cut multi-picks from 41 / 52 to 36 / 44 with the
     /// other causes unchanged (docs/EXPERIMENTS.md, session 12).
     #[serde(default = "default_max_other_segment")]
@@ -274,10 +262,6 @@ pub struct FittedScreen {
 
 fn default_max_other_segment() -> f64 {
     0.15
-}
-
-fn default_min_centre_offset() -> f64 {
-    0.01
 }
 
 fn default_segment_step() -> f64 {
@@ -377,8 +361,6 @@ impl Default for FittedScreen {
             rise_radius_m: default_rise_radius(),
             rise_band_m: default_rise_band(),
             rise_checks: default_rise_checks(),
-            max_centre_offset: 0.0,
-            min_centre_offset_m: default_min_centre_offset(),
             segment_step_m: default_segment_step(),
             max_face_skew_m: 0.0,
             max_other_segment: default_max_other_segment(),
@@ -406,7 +388,6 @@ impl FittedScreen {
             ("screen.max_rise_m", self.max_rise_m),
             ("screen.rise_radius_m", self.rise_radius_m),
             ("screen.rise_band_m", self.rise_band_m),
-            ("screen.min_centre_offset_m", self.min_centre_offset_m),
             ("screen.segment_step_m", self.segment_step_m),
             ("screen.max_face_skew_m", self.max_face_skew_m),
         ] {
@@ -452,7 +433,6 @@ impl FittedScreen {
         for (n, v) in [
             ("screen.max_split_frac", self.max_split_frac),
             ("screen.max_palm_hit", self.max_palm_hit),
-            ("screen.max_centre_offset", self.max_centre_offset),
             ("screen.max_other_segment", self.max_other_segment),
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {

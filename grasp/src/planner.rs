@@ -333,6 +333,7 @@ impl GdiPlanner {
                 principal: (frame.intrinsics().cx, frame.intrinsics().cy),
                 z_c,
                 perp_search_px: px(f.centre_search_m).round().clamp(0.0, 4096.0) as usize,
+                face_skew: f.max_face_skew_m > 0.0,
                 split_valley_m: if f.max_split_frac < 1.0 {
                     f.max_valley_m
                 } else {
@@ -792,7 +793,7 @@ impl GdiPlanner {
                 .then(x.index.cmp(&y.index))
         });
         if let Screen::Fitted(f) = &p.screen {
-            if f.max_centre_offset > 0.0 || f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 {
+            if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 {
                 segment_rules(frame, &mask, f, &p.gripper, &mut s.ranked, &mut s.segments);
             }
             if f.max_rise_m > 0.0 && f.rise_checks > 0 {
@@ -896,11 +897,11 @@ fn top_of_pile_first(
 }
 
 /// The ranking `ranked` (best first) after the rules that read the depth-connected segments
-/// of the object mask: first, every candidate that passes the side tests but whose plates
+/// of the object mask: first, a candidate that passes the side tests but meets a face at an
+/// angle ([`FittedScreen::max_face_skew_m`]) moves behind the other passing candidates on its
+/// own segment with footprints at least as free; then, every passing candidate whose plates
 /// would close on more than one segment ([`FittedScreen::max_other_segment`]) moves behind
-/// the others that pass with footprints at least as free; then, the same for those whose
-/// closing axis misses the centre of the object's visible part
-/// ([`FittedScreen::max_centre_offset`]). The order is kept otherwise.
+/// the others that pass with footprints at least as free. The order is kept otherwise.
 fn segment_rules(
     frame: &RgbdFrame,
     mask: &Mask,
@@ -913,7 +914,7 @@ fn segment_rules(
         return;
     }
     let k = frame.intrinsics();
-    segments.label(frame.depth(), mask, k, f.segment_step_m as f32);
+    segments.label(frame.depth(), mask, f.segment_step_m as f32);
     let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
     if f.max_face_skew_m > 0.0 {
         passing_late_within(
@@ -942,22 +943,6 @@ fn segment_rules(
                     .then_some((v * w + u) as usize)
             });
             segments.second_share(px) > f.max_other_segment
-        });
-    }
-    if f.max_centre_offset > 0.0 {
-        passing_late(ranked, usize::MAX, |Ranked { cand: c, .. }| {
-            let z = c.depth_m;
-            let centre = (
-                (c.center.u - k.cx) * z / k.fx,
-                (c.center.v - k.cy) * z / k.fy,
-            );
-            let (sn, cs) = c.angle_rad.sin_cos();
-            let at = (c.center.u.round() as i64, c.center.v.round() as i64);
-            segments.offset(at, centre, (-sn, cs)).is_some_and(|o| {
-                o.from_axis_m
-                    > f.min_centre_offset_m
-                        .max(f.max_centre_offset * o.half_extent_m)
-            })
         });
     }
 }
