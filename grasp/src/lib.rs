@@ -14,7 +14,10 @@
 //!    free when its depth lies more than HCT below the centre depth — cleaned by a 5x5 median;
 //!    GDI = free share of the finger landing zones (cells at least LCT from the centre), GDI+ =
 //!    filled share of the central strip; GDI+ below the cut (20 %) is rejected;
-//! 6. ranking by GDI + GDI+, then GDI+, then the shallower centre, then the candidate index.
+//! 6. ranking by GDI + GDI+, then GDI+, then the shallower centre, then the candidate index;
+//!    with the fitted screen ([`FittedScreen`]) grasps that pass its side tests come first,
+//!    and among them those whose plates would close on a second depth-connected surface go
+//!    behind the others with footprints at least as free.
 //!
 //! ```
 //! use dispick_core::{Background, CameraIntrinsics, DepthImage, GraspPlanner, PlanContext,

@@ -875,8 +875,9 @@ fn passing_late_within(
 
 /// The ranking `ranked` (best first) with the top of the pile first
 /// ([`FittedScreen::max_rise_m`]): of the first `rise_checks` candidates that pass the side
-/// tests, those with a higher surface connected to theirs move behind every other candidate
-/// that passes them; the order is kept otherwise.
+/// tests, those with a higher surface connected to theirs move behind the other candidates
+/// that pass with finger footprints at least as free ([`passing_late`]); the order is kept
+/// otherwise.
 fn top_of_pile_first(
     frame: &RgbdFrame,
     f: &FittedScreen,
