@@ -15,7 +15,7 @@
 
 use crate::error::{Error, ParamError, Result};
 use crate::frame::RgbdFrame;
-use crate::geometry::{Mask, PixelRect, Workspace};
+use crate::geometry::{Mask, PixelRect, Workspace, neighbours4};
 use crate::quality::{from_total_order_key, select_nth_key, total_order_key};
 use serde::{Deserialize, Serialize};
 
@@ -498,24 +498,11 @@ fn drop_small_patches(cells: &mut [bool], cw: u32, ch: u32, fraction: f64) {
         stack.push(start);
         while let Some(i) = stack.pop() {
             size += 1;
-            let (x, y) = (i % cw, i / cw);
-            let mut visit = |j: u32| {
-                if cells[j as usize] && label[j as usize] == u32::MAX {
-                    label[j as usize] = id;
-                    stack.push(j);
+            for j in neighbours4(i as usize, cw as usize, ch as usize) {
+                if cells[j] && label[j] == u32::MAX {
+                    label[j] = id;
+                    stack.push(j as u32);
                 }
-            };
-            if x > 0 {
-                visit(i - 1);
-            }
-            if x + 1 < cw {
-                visit(i + 1);
-            }
-            if y > 0 {
-                visit(i - cw);
-            }
-            if y + 1 < ch {
-                visit(i + cw);
             }
         }
         sizes.push(size);

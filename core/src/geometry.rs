@@ -116,6 +116,27 @@ pub struct Mask {
     data: Vec<bool>,
 }
 
+/// The 4-neighbours of pixel `i` of a row-major `width` × `height` grid that lie inside it, in
+/// the order left, right, up, down: the step of every flood fill over an image.
+///
+/// ```
+/// let n: Vec<usize> = dispick_core::neighbours4(0, 3, 2).collect();
+/// assert_eq!(n, [1, 3]);
+/// let n: Vec<usize> = dispick_core::neighbours4(4, 3, 2).collect();
+/// assert_eq!(n, [3, 5, 1]);
+/// ```
+pub fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
+    let (u, v) = (i % width, i / width);
+    [
+        (u > 0).then(|| i - 1),
+        (u + 1 < width).then(|| i + 1),
+        (v > 0).then(|| i - width),
+        (v + 1 < height).then(|| i + width),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 impl Mask {
     /// A mask from row-major data; `data.len()` must be `width * height`.
     pub fn new(width: u32, height: u32, data: Vec<bool>) -> Result<Self> {

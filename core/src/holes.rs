@@ -9,6 +9,7 @@
 
 use crate::depth::DepthImage;
 use crate::error::{Error, Result};
+use crate::geometry::neighbours4;
 use image::RgbImage;
 use std::collections::VecDeque;
 
@@ -34,27 +35,15 @@ pub fn fill_colour_holes(rgb: &RgbImage, depth: &DepthImage) -> Result<(RgbImage
     }
     let mut filled = 0usize;
     while let Some(i) = queue.pop_front() {
-        let (u, v) = (i % w, i / w);
-        let c = *out.get_pixel(u, v);
-        let mut visit = |j: u32| {
-            if !done[j as usize] {
-                done[j as usize] = true;
+        let c = *out.get_pixel(i % w, i / w);
+        for j in neighbours4(i as usize, w as usize, h as usize) {
+            if !done[j] {
+                done[j] = true;
+                let j = j as u32;
                 out.put_pixel(j % w, j / w, c);
                 filled += 1;
                 queue.push_back(j);
             }
-        };
-        if u > 0 {
-            visit(i - 1);
-        }
-        if u + 1 < w {
-            visit(i + 1);
-        }
-        if v > 0 {
-            visit(i - w);
-        }
-        if v + 1 < h {
-            visit(i + w);
         }
     }
     Ok((out, filled))

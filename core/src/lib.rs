@@ -55,7 +55,7 @@ pub use detect::{DetectedWorkspace, WorkspaceDetectParams, WorkspaceKind, detect
 pub use error::{Error, ParamError, Result};
 pub use files::{CameraFile, FrameFiles};
 pub use frame::{Background, Plane, PlaneFitParams, RgbdFrame, Support, fit_plane_ransac};
-pub use geometry::{Mask, Pixel, PixelRect, Workspace};
+pub use geometry::{Mask, Pixel, PixelRect, Workspace, neighbours4};
 pub use holes::fill_colour_holes;
 pub use image::RgbImage;
 pub use io::{

@@ -29,7 +29,7 @@ use crate::camera::CameraIntrinsics;
 use crate::depth::DepthImage;
 use crate::error::{Error, ParamError, Result};
 use crate::frame::{Background, Plane, RgbdFrame};
-use crate::geometry::{Mask, Pixel, Workspace};
+use crate::geometry::{Mask, Pixel, Workspace, neighbours4};
 use crate::types::{GraspCandidate, PushPlan};
 use image::RgbImage;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -659,24 +659,11 @@ fn flatten_specks(
         while let Some(i) = stack.pop() {
             comp.push(i);
             top = top.max(support - z[i]);
-            let (x, y) = (i % w, i / w);
-            let mut visit = |j: usize| {
+            for j in neighbours4(i, w, h) {
                 if !seen[j] && raised(z[j]) {
                     seen[j] = true;
                     stack.push(j);
                 }
-            };
-            if x > 0 {
-                visit(i - 1);
-            }
-            if x + 1 < w {
-                visit(i + 1);
-            }
-            if y > 0 {
-                visit(i - w);
-            }
-            if y + 1 < h {
-                visit(i + w);
             }
         }
         if f64::from(top) < p.speck_max_height_m

@@ -1,7 +1,7 @@
 //! Depth-connected segments of the object mask: which surfaces the plates of a grasp would
 //! close on (one object, or two across a depth step) and which grasps lie on the same object.
 
-use dispick_core::{DepthImage, Mask};
+use dispick_core::{DepthImage, Mask, neighbours4};
 
 /// No segment (the pixel is not an object pixel).
 const NONE: u32 = u32::MAX;
@@ -36,25 +36,12 @@ impl Segments {
             self.stack.push(seed as u32);
             while let Some(i) = self.stack.pop() {
                 let i = i as usize;
-                let (u, v) = (i % w, i / w);
                 let d = z[i];
-                let mut visit = |j: usize| {
+                for j in neighbours4(i, w, h) {
                     if m[j] && self.labels[j] == NONE && (z[j] - d).abs() <= step_m {
                         self.labels[j] = id;
                         self.stack.push(j as u32);
                     }
-                };
-                if u > 0 {
-                    visit(i - 1);
-                }
-                if u + 1 < w {
-                    visit(i + 1);
-                }
-                if v > 0 {
-                    visit(i - w);
-                }
-                if v + 1 < h {
-                    visit(i + w);
                 }
             }
             id += 1;
