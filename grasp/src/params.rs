@@ -214,8 +214,9 @@ pub struct FittedScreen {
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
     /// tests, those whose grasped surface is connected — without a gap down to a lower surface,
     /// within `rise_radius_m` of the centre — to a surface more than this higher go after
-    /// the others that pass with finger footprints at least as free (GDI; m; 0 = off). Such a surface is most often an object resting or leaning on
-    /// the target, which the lift takes along — a multi-pick — or which tips into the plates.
+    /// the others that pass with finger footprints at least as free (GDI; m; 0 = off). Such a
+    /// surface is most often an object resting or leaning on the target, which the lift takes
+    /// along — a multi-pick — or which tips into the plates.
     /// Grasping the higher object first takes the pile apart from the top. Off by default:
     /// at 0.015 m, when it still moved such grasps behind every passing one whatever their
     /// GDI, it cut slips in the lift by a third but added as many descent collisions on
@@ -240,12 +241,15 @@ pub struct FittedScreen {
     pub segment_step_m: f64,
     /// Grasps where the object's face under a plate is farther than this from parallel to
     /// the plate — on one side, the rows where the plate's columns last meet the object
-    /// spread over more than this along the closing axis — go after every other grasp that
-    /// passes the side tests with finger footprints at least as free (GDI), so that the
-    /// choice never moves to a grasp likelier to land on a neighbour (m; 0 = off). A plate
-    /// closing on a face at an angle (a box's corner, a bar crossed obliquely, the flank of
-    /// a round object off its centre) meets it at one corner first, and the squeeze turns
-    /// the object out of the plates or leaves it hanging from one edge.
+    /// spread over more than this along the closing axis — go after the other grasps on the
+    /// same depth-connected segment (`segment_step_m`) that pass the side tests with finger
+    /// footprints at least as free (GDI; m; 0 = off). A plate closing on a face at an angle
+    /// (a box's corner, a bar crossed obliquely, the flank of a round object off its centre)
+    /// meets it at one corner first, and the squeeze turns the object out of the plates or
+    /// leaves it hanging from one edge. Off by default: on the development heaps a skew of
+    /// 1 cm or more predicted most slips and empty closes, but the grasps ranked first in
+    /// their place did no better (as a failed side test: slips and empty closes −35 to −55 %,
+    /// descent collisions twice as many; docs/EXPERIMENTS.md, session 12).
     #[serde(default)]
     pub max_face_skew_m: f64,
     /// One object between the plates: a grasp that passes the side tests but where more
