@@ -69,7 +69,8 @@ pub struct GripperParams {
     pub lift_speed_m_s: f64,
     /// Hold time after the lift (s).
     pub hold_s: f64,
-    /// Objects whose centre is above this height (m) after the hold, near the fingers, are lifted.
+    /// Objects whose centre is above this height (m) after the hold, near the fingers, are
+    /// lifted, if they rose with the gripper (by half the lift: `LIFTED_RISE_SHARE`).
     pub lifted_min_height_m: f64,
     /// Push speed (m/s peak; smooth profile).
     pub push_speed_m_s: f64,
