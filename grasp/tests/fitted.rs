@@ -56,6 +56,18 @@ fn fitted() -> GdiPlanner {
     .unwrap()
 }
 
+/// A planner with `screen`, k fixed at `k` and the six fixed closing angles.
+fn six_angles(screen: FittedScreen, k: usize) -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(screen),
+        hct_m: 0.005,
+        k_policy: KPolicy::Fixed(k),
+        angle_mode: AngleMode::Fixed6,
+        ..GdiParams::default()
+    })
+    .unwrap()
+}
+
 /// The default fitted screen with the one-segment rule off: tests of other rules see them alone.
 fn alone() -> FittedScreen {
     FittedScreen {
@@ -355,17 +367,13 @@ fn box_among_posts() -> RgbdFrame {
 fn without_a_free_coarse_placement_a_finer_search_finds_one() {
     let f = box_among_posts();
     let planner = |refine_angles: usize| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
+        six_angles(
+            FittedScreen {
                 refine_angles,
                 ..FittedScreen::default()
-            }),
-            hct_m: 0.005,
-            k_policy: KPolicy::Fixed(1),
-            angle_mode: AngleMode::Fixed6,
-            ..GdiParams::default()
-        })
-        .unwrap()
+            },
+            1,
+        )
     };
     let coarse = plan(&planner(0), &f);
     assert!(!coarse.is_empty());
@@ -682,17 +690,13 @@ fn turned_block() -> RgbdFrame {
 fn plates_meet_faces_not_corners() {
     let f = turned_block();
     let planner = |max_face_skew_m: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
+        six_angles(
+            FittedScreen {
                 max_face_skew_m,
                 ..FittedScreen::default()
-            }),
-            hct_m: 0.005,
-            k_policy: KPolicy::Fixed(1),
-            angle_mode: AngleMode::Fixed6,
-            ..GdiParams::default()
-        })
-        .unwrap()
+            },
+            1,
+        )
     };
     // The closing angle's distance from a face normal (30° or 120°), degrees.
     let off_face = |c: &GraspCandidate| {
@@ -723,17 +727,13 @@ fn plates_close_on_one_object_first() {
         &[],
     );
     let planner = |max_other_segment: f64| {
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
+        six_angles(
+            FittedScreen {
                 max_other_segment,
                 ..FittedScreen::default()
-            }),
-            hct_m: 0.005,
-            k_policy: KPolicy::Fixed(2),
-            angle_mode: AngleMode::Fixed6,
-            ..GdiParams::default()
-        })
-        .unwrap()
+            },
+            2,
+        )
     };
     // Closing along u (across both blocks) encloses both.
     let across_both = |c: &GraspCandidate| c.angle_rad.sin().abs() < 0.6 && c.opening_m > 0.075;
