@@ -49,6 +49,14 @@ fn plan(c: &mut Criterion) {
     for (name, screen) in [
         ("paper", Screen::Paper),
         ("fitted", Screen::Fitted(FittedScreen::default())),
+        // The default without the one-object rule: what its segment labelling costs.
+        (
+            "fitted_no_segments",
+            Screen::Fitted(FittedScreen {
+                max_other_segment: 0.0,
+                ..FittedScreen::default()
+            }),
+        ),
     ] {
         let planner = GdiPlanner::new(GdiParams {
             screen,
