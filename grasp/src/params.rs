@@ -262,6 +262,15 @@ pub struct FittedScreen {
     /// other causes unchanged (docs/EXPERIMENTS.md, session 12).
     #[serde(default = "default_max_other_segment")]
     pub max_other_segment: f64,
+    /// Grasp sites on the object, not only on the clusters: for every depth-connected
+    /// segment (`segment_step_m`) that holds a cluster centre, two more candidates at the
+    /// segment's centroid, closing across its major axis and along it. k-means splits an
+    /// object into pieces whenever k exceeds the objects in view (a sparse scene, a large
+    /// object), and a piece's centre lies near the object's end or corner, with axes that are
+    /// the piece's: the plates then close on a corner or across the rim and the object turns
+    /// out of them. The new candidates pass the same screen and ranking as the others.
+    #[serde(default)]
+    pub segment_sites: bool,
 }
 
 fn default_max_other_segment() -> f64 {
@@ -368,6 +377,7 @@ impl Default for FittedScreen {
             segment_step_m: default_segment_step(),
             max_face_skew_m: 0.0,
             max_other_segment: default_max_other_segment(),
+            segment_sites: false,
         }
     }
 }

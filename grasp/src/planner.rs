@@ -7,7 +7,7 @@ use crate::gdi::{
 };
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
 use crate::params::{AngleMode, FittedScreen, GdiParams, GripperGeometry, Lct, Refinement, Screen};
-use crate::segment::Segments;
+use crate::segment::{NONE, Segments};
 use dispick_core::{
     GraspCandidate, GraspPlanner, Mask, Pixel, PixelRect, PlanContext, RgbdFrame, Support,
     Workspace, median_in_place,
@@ -21,6 +21,10 @@ use std::sync::Mutex;
 const FREE_GDI: f64 = 100.0 - 1e-9;
 /// Tie-break indices of the finer search's rectangles start here (after every coarse one).
 const REFINED_INDEX: usize = 1 << 40;
+/// Index offsets of the tie-break: segment sites first (a grasp centred on the object and
+/// square to it, where the screen scores it as well as a cluster's), then the clusters'
+/// candidates, then the refined search's.
+const CLUSTER_INDEX: usize = 1 << 39;
 /// Step between the fingertip depths tried on rounded sides (m).
 const DEEPEN_STEP_M: f64 = 0.005;
 /// The deepest grasp leaves this much of the fingers above the grasped surface (m), so the
@@ -79,6 +83,19 @@ pub struct PlanScratch {
     ranked: Vec<Ranked>,
     rise: RiseScratch,
     segments: Segments,
+    /// Per-segment moments (`Segments::moments_into`).
+    seg_moments: Vec<[f64; 6]>,
+    /// Segment sites of pass 0: centre, closing angles, cluster.
+    sites: Vec<Site>,
+}
+
+/// A grasp site on a depth-connected segment: its centroid, closing across its major axis and
+/// along it, credited to the first cluster whose centre lies on the segment.
+#[derive(Clone, Copy, Debug)]
+struct Site {
+    centre: (f64, f64),
+    angles: [f64; 2],
+    cluster: usize,
 }
 
 /// A candidate with what the ranking reads besides its scores.
@@ -517,6 +534,46 @@ impl GdiPlanner {
             e[5] += u * v;
         }
 
+        // The depth-connected segments, when a rule reads them; with `segment_sites`, one
+        // more grasp site per segment that holds a cluster centre (`Site`).
+        let fitted_screen = match &p.screen {
+            Screen::Fitted(f) => Some(f),
+            Screen::Paper => None,
+        };
+        let labelled = fitted_screen.is_some_and(|f| {
+            f.segment_sites || f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0
+        });
+        s.sites.clear();
+        if let Some(f) = fitted_screen
+            && labelled
+        {
+            s.segments
+                .label(frame.depth(), &mask, f.segment_step_m as f32);
+            if f.segment_sites {
+                s.segments.moments_into(&mut s.seg_moments);
+                let mut seen: Vec<u32> = Vec::new();
+                for c in 0..n_clusters {
+                    let (cu, cv) =
+                        cluster_centre(&s.moments[c], &s.points, &s.clustering.labels, c, &mask);
+                    let l = s.segments.label_at((cu.round() as i64, cv.round() as i64));
+                    if l == NONE || seen.contains(&l) {
+                        continue;
+                    }
+                    seen.push(l);
+                    if let Some(site) = segment_site(
+                        &s.seg_moments[l as usize],
+                        l,
+                        &s.segments,
+                        frame,
+                        p.gripper.max_opening_m,
+                        c,
+                    ) {
+                        s.sites.push(site);
+                    }
+                }
+            }
+        }
+
         let angles_fixed: [f64; 6] = std::array::from_fn(|i| i as f64 * PI / 6.0);
         let mut rectangles = 0usize;
         let mut rejected = 0usize;
@@ -559,6 +616,9 @@ impl GdiPlanner {
             // `refine_clusters` of them, and stops at the first free placement.
             s.order.clear();
             s.order.extend(0..n_clusters);
+            if pass == 0 {
+                s.order.extend(n_clusters..n_clusters + s.sites.len());
+            }
             if pass == 1 {
                 let mut best = vec![f64::NEG_INFINITY; n_clusters];
                 for Ranked { cand, passes, .. } in &s.ranked {
@@ -579,33 +639,24 @@ impl GdiPlanner {
                 {
                     break;
                 }
-                let [cnt, su, sv, suu, svv, suv] = s.moments[c];
-                if cnt == 0.0 {
-                    continue;
-                }
-                let (mu, mv) = (su / cnt, sv / cnt);
-                let mu20 = suu / cnt - mu * mu;
-                let mu02 = svv / cnt - mv * mv;
-                let mu11 = suv / cnt - mu * mv;
-                let major = 0.5 * (2.0 * mu11).atan2(mu20 - mu02);
-                // Snap the centre onto the object when the centroid misses it (a ring, an L, or a
-                // cluster spanning two objects): the cluster's sample nearest to the centroid.
-                let (mut cu, mut cv) = (mu, mv);
-                let on_object = Pixel::new(cu, cv)
-                    .to_index(frame.width(), frame.height())
-                    .is_some_and(|(u, v)| mask.get(u, v));
-                if !on_object {
-                    let mut best = (f64::INFINITY, cu, cv);
-                    for (pt, &l) in s.points.iter().zip(&s.clustering.labels) {
-                        if l == c {
-                            let d = (pt[0] as f64 - mu).powi(2) + (pt[1] as f64 - mv).powi(2);
-                            if d < best.0 {
-                                best = (d, pt[0] as f64, pt[1] as f64);
-                            }
+                let site = c.checked_sub(n_clusters).map(|j| (j, s.sites[j]));
+                let (cu, cv, major) = match site {
+                    Some((_, st)) => (st.centre.0, st.centre.1, 0.0),
+                    None => {
+                        if s.moments[c][0] == 0.0 {
+                            continue;
                         }
+                        let (cu, cv) = cluster_centre(
+                            &s.moments[c],
+                            &s.points,
+                            &s.clustering.labels,
+                            c,
+                            &mask,
+                        );
+                        (cu, cv, major_axis(&s.moments[c]))
                     }
-                    (cu, cv) = (best.1, best.2);
-                }
+                };
+                let c = site.map_or(c, |(_, st)| st.cluster);
                 // Pass 1: the centre and four neighbours `refine_offset_m` away, if on the object.
                 let mut centres = [(cu, cv); 5];
                 let mut n_centres = 1;
@@ -628,7 +679,9 @@ impl GdiPlanner {
                 }
                 for (oi, &(cu, cv)) in centres[..n_centres].iter().enumerate() {
                     let (iu, iv) = (cu.round() as i64, cv.round() as i64);
-                    let angles: &[f64] = if pass == 1 {
+                    let angles: &[f64] = if let Some((_, st)) = &site {
+                        &st.angles
+                    } else if pass == 1 {
                         &refine_angle_set
                     } else {
                         match p.angle_mode {
@@ -762,8 +815,10 @@ impl GdiPlanner {
                         (cand.cluster, cand.grasp_depth_m) = (c, deeper);
                         s.ranked.push(Ranked {
                             cand,
-                            index: if pass == 0 {
-                                c * angles.len() + ai
+                            index: if let Some((j, _)) = site {
+                                j * 2 + ai
+                            } else if pass == 0 {
+                                CLUSTER_INDEX + c * angles.len() + ai
                             } else {
                                 REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
                             },
@@ -794,7 +849,7 @@ impl GdiPlanner {
         });
         if let Screen::Fitted(f) = &p.screen {
             if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 {
-                segment_rules(frame, &mask, f, &p.gripper, &mut s.ranked, &mut s.segments);
+                segment_rules(frame, f, &p.gripper, &mut s.ranked, &s.segments);
             }
             if f.max_rise_m > 0.0 && f.rise_checks > 0 {
                 top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise);
@@ -905,17 +960,15 @@ fn top_of_pile_first(
 /// the others that pass with footprints at least as free. The order is kept otherwise.
 fn segment_rules(
     frame: &RgbdFrame,
-    mask: &Mask,
     f: &FittedScreen,
     gripper: &GripperGeometry,
     ranked: &mut Vec<Ranked>,
-    segments: &mut Segments,
+    segments: &Segments,
 ) {
     if !ranked.first().is_some_and(|r| r.passes) {
         return;
     }
     let k = frame.intrinsics();
-    segments.label(frame.depth(), mask, f.segment_step_m as f32);
     let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
     if f.max_face_skew_m > 0.0 {
         passing_late_within(
@@ -946,6 +999,85 @@ fn segment_rules(
             segments.second_share(px) > f.max_other_segment
         });
     }
+}
+
+/// The direction of the major axis of the pixels with moments `m` (n, Σu, Σv, Σu², Σv², Σuv;
+/// radians).
+fn major_axis(m: &[f64; 6]) -> f64 {
+    let [cnt, su, sv, suu, svv, suv] = *m;
+    let (mu, mv) = (su / cnt, sv / cnt);
+    let mu20 = suu / cnt - mu * mu;
+    let mu02 = svv / cnt - mv * mv;
+    let mu11 = suv / cnt - mu * mv;
+    0.5 * (2.0 * mu11).atan2(mu20 - mu02)
+}
+
+/// Cluster `c`'s grasp centre: its centroid, snapped onto the object when the centroid misses
+/// it (a ring, an L, or a cluster spanning two objects) — the cluster's sample nearest to the
+/// centroid. `m` holds the cluster's moments (non-empty).
+fn cluster_centre(
+    m: &[f64; 6],
+    points: &[[f32; 2]],
+    labels: &[usize],
+    c: usize,
+    mask: &Mask,
+) -> (f64, f64) {
+    let (mu, mv) = (m[1] / m[0], m[2] / m[0]);
+    let on_object = Pixel::new(mu, mv)
+        .to_index(mask.width(), mask.height())
+        .is_some_and(|(u, v)| mask.get(u, v));
+    if on_object {
+        return (mu, mv);
+    }
+    let mut best = (f64::INFINITY, mu, mv);
+    for (pt, &l) in points.iter().zip(labels) {
+        if l == c {
+            let d = (pt[0] as f64 - mu).powi(2) + (pt[1] as f64 - mv).powi(2);
+            if d < best.0 {
+                best = (d, pt[0] as f64, pt[1] as f64);
+            }
+        }
+    }
+    (best.1, best.2)
+}
+
+/// The grasp site of segment `l` (moments `m`): its centroid, if that lies on the segment,
+/// closing across the major axis and along it — the grasp centred on the object with the
+/// plates parallel to its long sides. None when the centroid misses the segment (an L, a
+/// ring, two objects joined) or the segment is wider across its major axis than the gripper
+/// opens (a box of width W has a standard deviation of W / √12 across it).
+fn segment_site(
+    m: &[f64; 6],
+    l: u32,
+    segments: &Segments,
+    frame: &RgbdFrame,
+    max_opening_m: f64,
+    cluster: usize,
+) -> Option<Site> {
+    let cnt = m[0];
+    if cnt < 1.0 {
+        return None;
+    }
+    let (mu, mv) = (m[1] / cnt, m[2] / cnt);
+    if segments.label_at((mu.round() as i64, mv.round() as i64)) != l {
+        return None;
+    }
+    let z = centre_depth(frame.depth(), mu.round() as i64, mv.round() as i64, 1)?;
+    let mu20 = m[3] / cnt - mu * mu;
+    let mu02 = m[4] / cnt - mv * mv;
+    let mu11 = m[5] / cnt - mu * mv;
+    let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
+    let minor_var = (0.5 * (mu20 + mu02) - half_diff).max(0.0);
+    let width_m = 12f64.sqrt() * minor_var.sqrt() * z as f64 / frame.intrinsics().mean_focal();
+    if width_m > max_opening_m {
+        return None;
+    }
+    let major = major_axis(m);
+    Some(Site {
+        centre: (mu, mv),
+        angles: [major + FRAC_PI_2, major],
+        cluster,
+    })
 }
 
 /// An all-missing depth image is an error, not an empty scene.

@@ -4,7 +4,8 @@
 use dispick_core::{DepthImage, Mask, neighbours4};
 
 /// No segment (the pixel is not an object pixel).
-const NONE: u32 = u32::MAX;
+/// The label of pixels outside every segment.
+pub(crate) const NONE: u32 = u32::MAX;
 
 /// Segments of one frame: a label per pixel.
 #[derive(Clone, Debug, Default)]
@@ -49,6 +50,29 @@ impl Segments {
     }
 
     /// The label of the segment under pixel `(u, v)` (`u32::MAX` off the mask).
+    /// Per segment, the pixel count and the sums Σu, Σv, Σu², Σv², Σuv over its pixels
+    /// (indexed by label; after [`Segments::label`]).
+    pub(crate) fn moments_into(&self, out: &mut Vec<[f64; 6]>) {
+        out.clear();
+        for (i, &l) in self.labels.iter().enumerate() {
+            if l == NONE {
+                continue;
+            }
+            let l = l as usize;
+            if l >= out.len() {
+                out.resize(l + 1, [0.0; 6]);
+            }
+            let (u, v) = ((i % self.width) as f64, (i / self.width) as f64);
+            let e = &mut out[l];
+            e[0] += 1.0;
+            e[1] += u;
+            e[2] += v;
+            e[3] += u * u;
+            e[4] += v * v;
+            e[5] += u * v;
+        }
+    }
+
     pub(crate) fn label_at(&self, (u, v): (i64, i64)) -> u32 {
         if u < 0 || v < 0 || u as usize >= self.width || v as usize >= self.height {
             return NONE;

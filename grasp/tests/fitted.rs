@@ -747,3 +747,63 @@ fn plates_close_on_one_object_first() {
     assert!(!across_both(&on[0]), "{:?}", on[0]);
     assert!(on.iter().any(across_both), "ranked later, not dropped");
 }
+
+/// A `len` × `wid` pixel bar of height `height` centred at (`cu`, `cv`), its long axis at
+/// `deg` degrees from the image u axis.
+fn rotated_bar(cu: f64, cv: f64, len: f64, wid: f64, deg: f64, height: f32) -> RgbdFrame {
+    let (s, c) = deg.to_radians().sin_cos();
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in 0..H {
+        for u in 0..W {
+            let (du, dv) = (u as f64 - cu, v as f64 - cv);
+            let (along, across) = (du * c + dv * s, -du * s + dv * c);
+            if along.abs() <= 0.5 * len && across.abs() <= 0.5 * wid {
+                z[(v * W + u) as usize] = TABLE - height;
+            }
+        }
+    }
+    height_field(z)
+}
+
+#[test]
+fn segment_sites_centre_the_grasp_on_an_object_k_means_splits() {
+    // A 4 × 16 cm bar (20 × 80 px on the table) at 30°, split into four pieces by k = 4: a
+    // piece's centre lies off the bar's middle. The segment site grasps the middle, across.
+    let f = rotated_bar(160.0, 120.0, 80.0, 20.0, 30.0, 0.05);
+    let planner = |segment_sites: bool| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                segment_sites,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(4),
+            ..GdiParams::default()
+        })
+        .unwrap()
+    };
+    let off_centre = |g: &GraspCandidate| (g.center.u - 160.0).hypot(g.center.v - 120.0);
+    // Closing across the bar: the closing axis at 30° + 90° (mod 180°).
+    let misalign = |g: &GraspCandidate| {
+        let d = (g.angle_rad.to_degrees() - 120.0).rem_euclid(180.0);
+        d.min(180.0 - d)
+    };
+    let with = plan(&planner(true), &f);
+    let best = &with[0];
+    assert!(off_centre(best) < 3.0, "centre {:?}", best.center);
+    assert!(
+        misalign(best) < 2.0,
+        "angle {}°",
+        best.angle_rad.to_degrees()
+    );
+    assert!(best.opening_m < 0.08, "opening {} m", best.opening_m);
+    // Without the sites the best grasp is a piece's: its axes are not the bar's.
+    let without = plan(&planner(false), &f);
+    assert!(
+        misalign(&without[0]) > 5.0,
+        "angle {}°",
+        without[0].angle_rad.to_degrees()
+    );
+    // Along the bar, 16 cm does not fit the 15 cm opening: one more candidate, not two.
+    assert_eq!(with.len(), without.len() + 1);
+}
