@@ -271,6 +271,30 @@ pub struct FittedScreen {
     /// out of them. The new candidates pass the same screen and ranking as the others.
     #[serde(default)]
     pub segment_sites: bool,
+    /// Nothing resting on the target: a grasp that passes the side tests but where more than
+    /// this share of the band around its closing line (the opening by twice `on_top_band_m`)
+    /// is another depth-connected segment standing more than `on_top_rise_m` above the
+    /// surface at the grasp centre — a bar lying across the grasped box, a box on its end —
+    /// goes after the others that pass with finger footprints at least as free (GDI; 0 =
+    /// off). Lifting an object lifts what lies on it; a taller neighbour beside the target
+    /// cannot stand in this band, where the plates close. See docs/EXPERIMENTS.md (session
+    /// 13).
+    #[serde(default)]
+    pub max_on_top: f64,
+    /// See `max_on_top` (m).
+    #[serde(default = "default_on_top_rise")]
+    pub on_top_rise_m: f64,
+    /// See `max_on_top`: half the band's width across the closing line (m).
+    #[serde(default = "default_on_top_band")]
+    pub on_top_band_m: f64,
+}
+
+fn default_on_top_rise() -> f64 {
+    0.005
+}
+
+fn default_on_top_band() -> f64 {
+    0.03
 }
 
 fn default_max_other_segment() -> f64 {
@@ -378,6 +402,9 @@ impl Default for FittedScreen {
             max_face_skew_m: 0.0,
             max_other_segment: default_max_other_segment(),
             segment_sites: false,
+            max_on_top: 0.0,
+            on_top_rise_m: default_on_top_rise(),
+            on_top_band_m: default_on_top_band(),
         }
     }
 }
@@ -404,6 +431,8 @@ impl FittedScreen {
             ("screen.rise_band_m", self.rise_band_m),
             ("screen.segment_step_m", self.segment_step_m),
             ("screen.max_face_skew_m", self.max_face_skew_m),
+            ("screen.on_top_rise_m", self.on_top_rise_m),
+            ("screen.on_top_band_m", self.on_top_band_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(ParamError::new(
@@ -448,6 +477,7 @@ impl FittedScreen {
             ("screen.max_split_frac", self.max_split_frac),
             ("screen.max_palm_hit", self.max_palm_hit),
             ("screen.max_other_segment", self.max_other_segment),
+            ("screen.max_on_top", self.max_on_top),
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(ParamError::new(

@@ -541,7 +541,10 @@ impl GdiPlanner {
             Screen::Paper => None,
         };
         let labelled = fitted_screen.is_some_and(|f| {
-            f.segment_sites || f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0
+            f.segment_sites
+                || f.max_other_segment > 0.0
+                || f.max_face_skew_m > 0.0
+                || f.max_on_top > 0.0
         });
         s.sites.clear();
         if let Some(f) = fitted_screen
@@ -848,7 +851,7 @@ impl GdiPlanner {
                 .then(x.index.cmp(&y.index))
         });
         if let Screen::Fitted(f) = &p.screen {
-            if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 {
+            if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 || f.max_on_top > 0.0 {
                 segment_rules(frame, f, &p.gripper, &mut s.ranked, &s.segments);
             }
             if f.max_rise_m > 0.0 && f.rise_checks > 0 {
@@ -905,17 +908,29 @@ fn passing_late_within(
         return;
     }
     let groups: Vec<u32> = ranked[..n_ok].iter().map(&mut group).collect();
-    // Sort key of each passing candidate: its position, or for a late one just past the last
-    // candidate of its group that is not late and whose GDI is at least its own.
+    let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
+    reorder_late(ranked, &late, |i, j| {
+        groups[j] == groups[i] && gdi[j] >= gdi[i]
+    });
+}
+
+/// Moves each late candidate among the first `late.len()` of `ranked` (the passing ones) just
+/// past the last candidate `j` that is not late and that it may follow (`may_follow(i, j)`);
+/// the order is kept otherwise.
+fn reorder_late(
+    ranked: &mut Vec<Ranked>,
+    late: &[bool],
+    may_follow: impl Fn(usize, usize) -> bool,
+) {
+    let n_ok = late.len();
     let key: Vec<f64> = (0..n_ok)
         .map(|i| {
             if !late[i] {
                 return i as f64;
             }
-            let g = ranked[i].cand.gdi;
             let last = (0..n_ok)
                 .rev()
-                .find(|&j| !late[j] && groups[j] == groups[i] && ranked[j].cand.gdi >= g)
+                .find(|&j| !late[j] && may_follow(i, j))
                 .map_or(i, |j| j.max(i));
             last as f64 + 0.5
         })
@@ -999,6 +1014,9 @@ fn segment_rules(
             segments.second_share(px) > f.max_other_segment
         });
     }
+    if f.max_on_top > 0.0 {
+        on_top_late(frame, f, ranked, segments);
+    }
 }
 
 /// The direction of the major axis of the pixels with moments `m` (n, Σu, Σv, Σu², Σv², Σuv;
@@ -1078,6 +1096,69 @@ fn segment_site(
         angles: [major + FRAC_PI_2, major],
         cluster,
     })
+}
+
+/// The nothing-on-top rule ([`FittedScreen::max_on_top`]): each passing candidate with
+/// another segment standing on its target between the plates moves behind the passing
+/// candidates that are not late and either have finger footprints at least as free (GDI) or
+/// grasp one of the segments standing on it — the object on top is picked first.
+fn on_top_late(frame: &RgbdFrame, f: &FittedScreen, ranked: &mut Vec<Ranked>, segments: &Segments) {
+    let n_ok = ranked.iter().take_while(|r| r.passes).count();
+    let k = frame.intrinsics();
+    let depth = frame.depth();
+    let (w, h) = (i64::from(frame.width()), i64::from(frame.height()));
+    let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
+    let mut on_top: Vec<Vec<u32>> = vec![Vec::new(); n_ok];
+    let mut late = vec![false; n_ok];
+    for (i, r) in ranked[..n_ok].iter().enumerate() {
+        let c = &r.cand;
+        let own = segments.label_at(at(c));
+        if own == NONE {
+            continue;
+        }
+        // The target's own surface at the centre (`depth_m` is the highest surface the
+        // plates close over, which may be what lies on the target).
+        let (cu, cv) = at(c);
+        let Some(z_own) = centre_depth(depth, cu, cv, 1) else {
+            continue;
+        };
+        let z_top = z_own - f.on_top_rise_m as f32;
+        let px_per_m = k.mean_focal() / c.depth_m;
+        let nt = (0.5 * c.opening_m * px_per_m).round() as i64;
+        let nb = (f.on_top_band_m * px_per_m).round() as i64;
+        let (sn, cs) = c.angle_rad.sin_cos();
+        let (mut cells, mut above) = (0usize, 0usize);
+        for t in -nt..=nt {
+            for b in -nb..=nb {
+                let (t, b) = (t as f64, b as f64);
+                let u = (c.center.u + t * cs - b * sn).round() as i64;
+                let v = (c.center.v + t * sn + b * cs).round() as i64;
+                if !((0..w).contains(&u) && (0..h).contains(&v)) {
+                    continue;
+                }
+                cells += 1;
+                let l = segments.label_at((u, v));
+                if l != NONE && l != own && depth.at_i(u, v) < z_top {
+                    above += 1;
+                    if !on_top[i].contains(&l) {
+                        on_top[i].push(l);
+                    }
+                }
+            }
+        }
+        late[i] = cells > 0 && above as f64 > f.max_on_top * cells as f64;
+    }
+    if !late.contains(&true) {
+        return;
+    }
+    let labels: Vec<u32> = ranked[..n_ok]
+        .iter()
+        .map(|r| segments.label_at(at(&r.cand)))
+        .collect();
+    let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
+    reorder_late(ranked, &late, |i, j| {
+        gdi[j] >= gdi[i] || on_top[i].contains(&labels[j])
+    });
 }
 
 /// An all-missing depth image is an error, not an empty scene.

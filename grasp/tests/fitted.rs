@@ -807,3 +807,37 @@ fn segment_sites_centre_the_grasp_on_an_object_k_means_splits() {
     // Along the bar, 16 cm does not fit the 15 cm opening: one more candidate, not two.
     assert_eq!(with.len(), without.len() + 1);
 }
+
+#[test]
+fn an_object_lying_on_the_target_is_picked_first_or_the_target_waits() {
+    // A 6 x 10 cm box, 4 cm tall, with a 1.2 cm bar lying across it 1.5 cm above its top,
+    // and a second free box of the same height 20 cm away.
+    let boxes = [
+        (100, 80, 130, 150, 0.04),
+        (92, 124, 138, 130, 0.055),
+        (220, 90, 240, 140, 0.04),
+    ];
+    let f = frame(&boxes, &[]);
+    let planner = |max_on_top: f64| {
+        six_angles(
+            FittedScreen {
+                max_on_top,
+                ..FittedScreen::default()
+            },
+            3,
+        )
+    };
+    let on_lower_box = |g: &GraspCandidate| {
+        (100.0..130.0).contains(&g.center.u)
+            && (80.0..150.0).contains(&g.center.v)
+            && !(123.0..131.0).contains(&g.center.v)
+    };
+    let without = plan(&planner(0.0), &f);
+    let with = plan(&planner(0.03), &f);
+    // Without the rule the box under the bar comes first (the highest surface between its
+    // plates is the bar's); with it, the free box, and the box under the bar still follows.
+    assert!(on_lower_box(&without[0]), "{:?}", without[0].center);
+    assert!(!on_lower_box(&with[0]), "{:?}", with[0].center);
+    assert!(with.iter().any(on_lower_box));
+    assert_eq!(with.len(), without.len());
+}
