@@ -53,7 +53,7 @@ mod segment;
 
 pub use error::{GraspError, Result};
 pub use params::{
-    AngleMode, FittedScreen, GdiParams, GripperGeometry, KMeansBackend, KPolicy, Lct, Refinement,
-    Screen,
+    AngleMode, BorderCut, FittedScreen, GdiParams, GripperGeometry, KMeansBackend, KPolicy, Lct,
+    Refinement, Screen,
 };
 pub use planner::{GdiDiagnostics, GdiPlanner, PlanScratch, RectangleScore, support_footprint};

@@ -64,6 +64,22 @@ pub enum AngleMode {
     Fixed6,
 }
 
+/// What the planner does with an object the image border cuts (its depth-connected segment
+/// reaches the outermost pixel rows or columns): only part of it is seen, so a grasp sized
+/// and centred on that part may close on a corner or a sliver of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BorderCut {
+    /// Grasp it like any other object.
+    #[default]
+    Keep,
+    /// Its grasps go after the others that pass the side tests with finger footprints at
+    /// least as free (GDI).
+    Late,
+    /// No grasp on it: the frame does not show enough of it (a push may bring it into view).
+    Skip,
+}
+
 /// Optional post-processing of each rectangle.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -287,6 +303,9 @@ pub struct FittedScreen {
     /// See `max_on_top`: half the band's width across the closing line (m).
     #[serde(default = "default_on_top_band")]
     pub on_top_band_m: f64,
+    /// Objects the image border cuts ([`BorderCut`]).
+    #[serde(default)]
+    pub border_cut: BorderCut,
 }
 
 fn default_on_top_rise() -> f64 {
@@ -405,6 +424,7 @@ impl Default for FittedScreen {
             max_on_top: 0.0,
             on_top_rise_m: default_on_top_rise(),
             on_top_band_m: default_on_top_band(),
+            border_cut: BorderCut::Keep,
         }
     }
 }

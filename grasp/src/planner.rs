@@ -6,7 +6,9 @@ use crate::gdi::{
     connected_rise, score_fitted, score_rect,
 };
 use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
-use crate::params::{AngleMode, FittedScreen, GdiParams, GripperGeometry, Lct, Refinement, Screen};
+use crate::params::{
+    AngleMode, BorderCut, FittedScreen, GdiParams, GripperGeometry, Lct, Refinement, Screen,
+};
 use crate::segment::{NONE, Segments};
 use dispick_core::{
     GraspCandidate, GraspPlanner, Mask, Pixel, PixelRect, PlanContext, RgbdFrame, Support,
@@ -545,7 +547,9 @@ impl GdiPlanner {
                 || f.max_other_segment > 0.0
                 || f.max_face_skew_m > 0.0
                 || f.max_on_top > 0.0
+                || f.border_cut != BorderCut::Keep
         });
+        let skip_cut = fitted_screen.is_some_and(|f| f.border_cut == BorderCut::Skip);
         s.sites.clear();
         if let Some(f) = fitted_screen
             && labelled
@@ -796,6 +800,10 @@ impl GdiPlanner {
                             rejected += 1;
                             continue;
                         }
+                        if skip_cut && s.segments.cut(s.segments.label_at(rounded(center))) {
+                            rejected += 1;
+                            continue;
+                        }
                         let depth_m = z_c as f64;
                         let scale = g.opening_px / p.gripper.max_opening_m;
                         let opening_m = r.opening_m.unwrap_or(r.opening_px / scale);
@@ -851,6 +859,12 @@ impl GdiPlanner {
                 .then(x.index.cmp(&y.index))
         });
         if let Screen::Fitted(f) = &p.screen {
+            if f.border_cut == BorderCut::Late {
+                let seg = &s.segments;
+                passing_late(&mut s.ranked, usize::MAX, |r| {
+                    seg.cut(seg.label_at(rounded(r.cand.center)))
+                });
+            }
             if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 || f.max_on_top > 0.0 {
                 segment_rules(frame, f, &p.gripper, &mut s.ranked, &s.segments);
             }
@@ -1017,6 +1031,11 @@ fn segment_rules(
     if f.max_on_top > 0.0 {
         on_top_late(frame, f, ranked, segments);
     }
+}
+
+/// The pixel holding `p` (rounded), as signed coordinates.
+fn rounded(p: Pixel) -> (i64, i64) {
+    (p.u.round() as i64, p.v.round() as i64)
 }
 
 /// The direction of the major axis of the pixels with moments `m` (n, Σu, Σv, Σu², Σv², Σuv;

@@ -11,6 +11,8 @@ pub(crate) const NONE: u32 = u32::MAX;
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Segments {
     labels: Vec<u32>,
+    /// Per label: whether the segment reaches the image's outermost rows or columns.
+    cut: Vec<bool>,
     stack: Vec<u32>,
     width: usize,
     height: usize,
@@ -28,15 +30,24 @@ impl Segments {
         let z = depth.data();
         let m = mask.data();
         let mut id = 0u32;
+        self.cut.clear();
+        let on_border = |i: usize| {
+            let (u, v) = (i % w, i / w);
+            u == 0 || v == 0 || u + 1 == w || v + 1 == h
+        };
         for seed in 0..w * h {
             if !m[seed] || self.labels[seed] != NONE || !z[seed].is_finite() {
                 continue;
             }
             self.labels[seed] = id;
+            self.cut.push(false);
             self.stack.clear();
             self.stack.push(seed as u32);
             while let Some(i) = self.stack.pop() {
                 let i = i as usize;
+                if on_border(i) {
+                    self.cut[id as usize] = true;
+                }
                 let d = z[i];
                 for j in neighbours4(i, w, h) {
                     if m[j] && self.labels[j] == NONE && (z[j] - d).abs() <= step_m {
@@ -71,6 +82,11 @@ impl Segments {
             e[4] += v * v;
             e[5] += u * v;
         }
+    }
+
+    /// Whether segment `l` reaches the image border (false for [`NONE`]).
+    pub(crate) fn cut(&self, l: u32) -> bool {
+        self.cut.get(l as usize).copied().unwrap_or(false)
     }
 
     pub(crate) fn label_at(&self, (u, v): (i64, i64)) -> u32 {

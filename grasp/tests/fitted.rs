@@ -6,7 +6,7 @@ use dispick_core::{
     Background, CameraIntrinsics, DepthImage, GraspCandidate, GraspPlanner, PlanContext, RgbImage,
     RgbdFrame,
 };
-use dispick_grasp::{AngleMode, FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
+use dispick_grasp::{AngleMode, BorderCut, FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -840,4 +840,29 @@ fn an_object_lying_on_the_target_is_picked_first_or_the_target_waits() {
     assert!(!on_lower_box(&with[0]), "{:?}", with[0].center);
     assert!(with.iter().any(on_lower_box));
     assert_eq!(with.len(), without.len());
+}
+
+#[test]
+fn an_object_the_image_border_cuts_waits_or_is_skipped() {
+    // A 4 cm tall box 5 cm wide (25 px) running out of the bottom of the image, 7 cm of it
+    // in view, and a free 5 x 5 cm box of the same height well inside the view.
+    let f = frame(&[(140, 205, 165, 240, 0.04), (60, 60, 85, 85, 0.04)], &[]);
+    let planner = |border_cut: BorderCut| {
+        six_angles(
+            FittedScreen {
+                border_cut,
+                ..FittedScreen::default()
+            },
+            2,
+        )
+    };
+    let on_cut = |g: &GraspCandidate| g.center.v > 200.0;
+    let keep = plan(&planner(BorderCut::Keep), &f);
+    let late = plan(&planner(BorderCut::Late), &f);
+    let skip = plan(&planner(BorderCut::Skip), &f);
+    // Kept, the cut box comes first (its cluster's index is the lower); late, the free box.
+    assert!(on_cut(&keep[0]), "{:?}", keep[0].center);
+    assert!(!on_cut(&late[0]), "{:?}", late[0].center);
+    assert_eq!(late.len(), keep.len());
+    assert!(!skip.is_empty() && !skip.iter().any(on_cut));
 }
