@@ -64,9 +64,10 @@ pub enum AngleMode {
     Fixed6,
 }
 
-/// What the planner does with an object the image border cuts (its depth-connected segment
-/// reaches the outermost pixel rows or columns): only part of it is seen, so a grasp sized
-/// and centred on that part may close on a corner or a sliver of it.
+/// What the planner does with an object the image border or the workspace's edge cuts (its
+/// depth-connected segment reaches the outermost pixel rows or columns, or its surface runs
+/// on, within `segment_step_m`, past the workspace's edge): only part of it is planned on,
+/// so a grasp sized and centred on that part may close on a corner or a sliver of it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BorderCut {
@@ -303,7 +304,7 @@ pub struct FittedScreen {
     /// See `max_on_top`: half the band's width across the closing line (m).
     #[serde(default = "default_on_top_band")]
     pub on_top_band_m: f64,
-    /// Objects the image border cuts ([`BorderCut`]).
+    /// Objects the image border or the workspace's edge cuts ([`BorderCut`]).
     #[serde(default)]
     pub border_cut: BorderCut,
 }

@@ -554,8 +554,10 @@ impl GdiPlanner {
         if let Some(f) = fitted_screen
             && labelled
         {
+            let w = frame.width() as usize;
+            let outside = |i: usize| !frame.in_workspace((i % w) as u32, (i / w) as u32);
             s.segments
-                .label(frame.depth(), &mask, f.segment_step_m as f32);
+                .label_in(frame.depth(), &mask, f.segment_step_m as f32, outside);
             if f.segment_sites {
                 s.segments.moments_into(&mut s.seg_moments);
                 let mut seen: Vec<u32> = Vec::new();

@@ -22,7 +22,16 @@ impl Segments {
     /// Labels the 4-connected segments of `mask` in which neighbouring pixels differ in depth
     /// by at most `step_m` (a steep silhouette between two touching objects separates them;
     /// a flat top or a gentle slope does not). Pixels without depth belong to none.
-    pub(crate) fn label(&mut self, depth: &DepthImage, mask: &Mask, step_m: f32) {
+    /// Labels the depth-connected segments of `mask`; a segment is also cut
+    /// ([`Segments::cut`]) where it reaches the image border or where its surface runs on,
+    /// within `step_m`, into a pixel outside the workspace (`outside(index)`).
+    pub(crate) fn label_in(
+        &mut self,
+        depth: &DepthImage,
+        mask: &Mask,
+        step_m: f32,
+        outside: impl Fn(usize) -> bool,
+    ) {
         let (w, h) = (depth.width() as usize, depth.height() as usize);
         (self.width, self.height) = (w, h);
         self.labels.clear();
@@ -50,9 +59,14 @@ impl Segments {
                 }
                 let d = z[i];
                 for j in neighbours4(i, w, h) {
-                    if m[j] && self.labels[j] == NONE && (z[j] - d).abs() <= step_m {
-                        self.labels[j] = id;
-                        self.stack.push(j as u32);
+                    let near = (z[j] - d).abs() <= step_m;
+                    if m[j] {
+                        if self.labels[j] == NONE && near {
+                            self.labels[j] = id;
+                            self.stack.push(j as u32);
+                        }
+                    } else if near && outside(j) {
+                        self.cut[id as usize] = true;
                     }
                 }
             }
@@ -150,7 +164,7 @@ mod tests {
     fn a_steep_step_separates_touching_objects() {
         let (d, m) = scene();
         let mut s = Segments::default();
-        s.label(&d, &m, 0.004);
+        s.label_in(&d, &m, 0.004, |_| false);
         let (bar, block) = (s.label_at((12, 17)), s.label_at((33, 17)));
         assert_ne!(bar, NONE);
         assert_ne!(block, NONE);
@@ -168,8 +182,39 @@ mod tests {
         // Table pixels do not count: six of each.
         assert!((s.second_share(row(17, 24, 40)) - 0.5).abs() < 1e-12);
         // Without a step limit the two are one segment.
-        s.label(&d, &m, 1.0);
+        s.label_in(&d, &m, 1.0, |_| false);
         assert_eq!(s.label_at((12, 17)), s.label_at((33, 17)));
         assert_eq!(s.second_share(row(17, 24, 34)), 0.0);
+    }
+
+    #[test]
+    fn a_segment_is_cut_where_its_surface_runs_past_the_workspace() {
+        let (d, mut m) = scene();
+        let mut s = Segments::default();
+        // The workspace ends at u = 33: the block's top (u 30..36) runs on past it.
+        for v in 0..40 {
+            for u in 33..60 {
+                m.set(u, v, false);
+            }
+        }
+        s.label_in(&d, &m, 0.004, |i| i % 60 >= 33);
+        let (bar, block) = (s.label_at((12, 17)), s.label_at((31, 17)));
+        assert!(!s.cut(bar), "the bar ends inside the workspace");
+        assert!(s.cut(block), "the block's top runs on outside it");
+        assert!(!s.cut(NONE));
+        // The same block, the workspace edge beyond it: only the table lies past the edge.
+        let (d, m) = scene();
+        s.label_in(&d, &m, 0.004, |i| i % 60 >= 40);
+        assert!(!s.cut(s.label_at((31, 17))));
+        // Touching the image border cuts a segment.
+        let mut z = vec![0.6f32; 60 * 40];
+        let mut m = Mask::filled(60, 40, false);
+        for u in 50..60u32 {
+            z[20 * 60 + u as usize] = 0.55;
+            m.set(u, 20, true);
+        }
+        let d = DepthImage::from_metres(60, 40, z).unwrap();
+        s.label_in(&d, &m, 0.004, |_| false);
+        assert!(s.cut(s.label_at((55, 20))));
     }
 }
