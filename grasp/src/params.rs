@@ -285,7 +285,11 @@ pub struct FittedScreen {
     /// object into pieces whenever k exceeds the objects in view (a sparse scene, a large
     /// object), and a piece's centre lies near the object's end or corner, with axes that are
     /// the piece's: the plates then close on a corner or across the rim and the object turns
-    /// out of them. The new candidates pass the same screen and ranking as the others.
+    /// out of them. The new candidates pass the same screen and ranking as the others, and
+    /// win score ties. Off by default: on the development heaps (seeds 101 / 102, 2000
+    /// attempts of Grasp-optim-adaptive each) GS moved −1.3 / +0.3 points, within noise; a
+    /// centroid site is the same on an unchanged scene, so a planner without memory repeats a
+    /// failing one (docs/EXPERIMENTS.md, session 13).
     #[serde(default)]
     pub segment_sites: bool,
     /// Nothing resting on the target: a grasp that passes the side tests but where more than
@@ -294,8 +298,11 @@ pub struct FittedScreen {
     /// surface at the grasp centre — a bar lying across the grasped box, a box on its end —
     /// goes after the others that pass with finger footprints at least as free (GDI; 0 =
     /// off). Lifting an object lifts what lies on it; a taller neighbour beside the target
-    /// cannot stand in this band, where the plates close. See docs/EXPERIMENTS.md (session
-    /// 13).
+    /// cannot stand in this band, where the plates close. A late grasp may also go behind a
+    /// passing grasp on the object standing on its target, whatever that grasp's GDI. Off by
+    /// default: at 0.03, multi-picks 29 → 28 and 34 → 36 on the development heaps (the object
+    /// on top seldom has a grasp that passes), descent collisions 14 → 17 / 23
+    /// (docs/EXPERIMENTS.md, session 13).
     #[serde(default)]
     pub max_on_top: f64,
     /// See `max_on_top` (m).
@@ -304,7 +311,10 @@ pub struct FittedScreen {
     /// See `max_on_top`: half the band's width across the closing line (m).
     #[serde(default = "default_on_top_band")]
     pub on_top_band_m: f64,
-    /// Objects the image border or the workspace's edge cuts ([`BorderCut`]).
+    /// Objects the image border or the workspace's edge cuts ([`BorderCut`]). `Keep` by
+    /// default: on the development heaps `Late` raised empty closes (27 → 43, 47 → 57) and
+    /// `Skip` left 10 % of the objects with no other change (docs/EXPERIMENTS.md, session 13);
+    /// `Skip` suits a cell whose camera must see a whole object before it is grasped.
     #[serde(default)]
     pub border_cut: BorderCut,
 }
