@@ -9,7 +9,7 @@ use crate::kmeans::{Clustering, KMeansOptions, KMeansScratch, kmeans_into};
 use crate::params::{
     AngleMode, BorderCut, FittedScreen, GdiParams, GripperGeometry, Lct, Refinement, Screen,
 };
-use crate::segment::{NONE, Segments};
+use crate::segment::{NONE, Segments, add_moments};
 use dispick_core::{
     GraspCandidate, GraspPlanner, Mask, Pixel, PixelRect, PlanContext, RgbdFrame, Support,
     Workspace, median_in_place,
@@ -526,14 +526,7 @@ impl GdiPlanner {
         s.moments.clear();
         s.moments.resize(n_clusters, [0.0; 6]);
         for (pt, &l) in s.points.iter().zip(&s.clustering.labels) {
-            let (u, v) = (pt[0] as f64, pt[1] as f64);
-            let e = &mut s.moments[l];
-            e[0] += 1.0;
-            e[1] += u;
-            e[2] += v;
-            e[3] += u * u;
-            e[4] += v * v;
-            e[5] += u * v;
+            add_moments(&mut s.moments[l], pt[0] as f64, pt[1] as f64);
         }
 
         // The depth-connected segments, when a rule reads them; with `segment_sites`, one

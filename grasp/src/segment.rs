@@ -87,14 +87,11 @@ impl Segments {
             if l >= out.len() {
                 out.resize(l + 1, [0.0; 6]);
             }
-            let (u, v) = ((i % self.width) as f64, (i / self.width) as f64);
-            let e = &mut out[l];
-            e[0] += 1.0;
-            e[1] += u;
-            e[2] += v;
-            e[3] += u * u;
-            e[4] += v * v;
-            e[5] += u * v;
+            add_moments(
+                &mut out[l],
+                (i % self.width) as f64,
+                (i / self.width) as f64,
+            );
         }
     }
 
@@ -134,6 +131,16 @@ impl Segments {
         counts.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         f64::from(counts[1].1) / f64::from(total)
     }
+}
+
+/// Adds the pixel (u, v) to the moments `e`: n, Σu, Σv, Σu², Σv², Σuv.
+pub(crate) fn add_moments(e: &mut [f64; 6], u: f64, v: f64) {
+    e[0] += 1.0;
+    e[1] += u;
+    e[2] += v;
+    e[3] += u * u;
+    e[4] += v * v;
+    e[5] += u * v;
 }
 
 #[cfg(test)]
