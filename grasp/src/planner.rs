@@ -555,6 +555,9 @@ impl GdiPlanner {
                 s.segments.moments_into(&mut s.seg_moments);
                 let mut seen: Vec<u32> = Vec::new();
                 for c in 0..n_clusters {
+                    if s.moments[c][0] == 0.0 {
+                        continue;
+                    }
                     let (cu, cv) =
                         cluster_centre(&s.moments[c], &s.points, &s.clustering.labels, c, &mask);
                     let l = s.segments.label_at((cu.round() as i64, cv.round() as i64));
