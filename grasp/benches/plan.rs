@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use dispick_core::{
     Background, CameraIntrinsics, DepthImage, GraspPlanner, PlanContext, RgbImage, RgbdFrame,
 };
-use dispick_grasp::{FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
+use dispick_grasp::{BorderCut, FittedScreen, GdiParams, GdiPlanner, KPolicy, Screen};
 use std::hint::black_box;
 
 fn tabletop() -> RgbdFrame {
@@ -54,6 +54,16 @@ fn plan(c: &mut Criterion) {
             "fitted_no_segments",
             Screen::Fitted(FittedScreen {
                 max_other_segment: 0.0,
+                ..FittedScreen::default()
+            }),
+        ),
+        // Session 13's options all on: segment sites, nothing on top, cut objects late.
+        (
+            "fitted_all_options",
+            Screen::Fitted(FittedScreen {
+                segment_sites: true,
+                max_on_top: 0.03,
+                border_cut: BorderCut::Late,
                 ..FittedScreen::default()
             }),
         ),
