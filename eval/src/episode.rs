@@ -281,6 +281,8 @@ fn try_heap<P: Policy + 'static>(
                 rec.gdi_plus = Some(c.gdi_plus);
                 rec.opening_m = Some(c.opening_m);
                 rec.grasp_depth_m = c.grasp_depth_m;
+                rec.centre_px = Some([c.center.u, c.center.v]);
+                rec.angle_deg = Some(c.angle_rad.to_degrees().rem_euclid(180.0));
                 let out = match sim.grasp(c) {
                     Ok(out) => Some(out),
                     // A command the robot cannot execute is the planner's failed attempt.

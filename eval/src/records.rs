@@ -82,6 +82,13 @@ pub struct TrialRecord {
     /// the gripper's default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp_depth_m: Option<f64>,
+    /// Executed grasp: its centre in the frame the policy saw, pixels (u, v) — where in the
+    /// view grasps fail (near the workspace's edge, say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre_px: Option<[f64; 2]>,
+    /// Executed grasp: the closing axis's angle in the image, degrees in [0, 180).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<f64>,
     /// Push: objects displaced by more than 5 mm.
     #[serde(default)]
     pub moved: usize,

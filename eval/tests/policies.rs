@@ -75,6 +75,9 @@ fn any_policy_runs_on_the_heap_and_hears_every_outcome() {
         assert_eq!(r.reason, "");
         assert_eq!(r.gdi, Some(50.0));
         assert!(r.cause.is_some());
+        // Where the policy put the grasp: the image centre of the 160 x 120 frame, at 0°.
+        assert_eq!(r.centre_px, Some([80.0, 60.0]));
+        assert_eq!(r.angle_deg, Some(0.0));
     }
     assert_eq!(recs.last().unwrap().action, "done");
     assert!(recs.iter().all(|r| r.heap_actions == recs.len()));
