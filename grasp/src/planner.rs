@@ -535,22 +535,16 @@ impl GdiPlanner {
             Screen::Fitted(f) => Some(f),
             Screen::Paper => None,
         };
-        let labelled = fitted_screen.is_some_and(|f| {
-            f.segment_sites
-                || f.max_other_segment > 0.0
-                || f.max_face_skew_m > 0.0
-                || f.max_on_top > 0.0
-                || f.border_cut != BorderCut::Keep
-        });
+        // Labelled now when candidate generation reads them (sites, skipped cut objects),
+        // else after the ranking, and only if a rule will read them there.
         let skip_cut = fitted_screen.is_some_and(|f| f.border_cut == BorderCut::Skip);
+        let mut labelled = false;
         s.sites.clear();
         if let Some(f) = fitted_screen
-            && labelled
+            && (f.segment_sites || skip_cut)
         {
-            let w = frame.width() as usize;
-            let outside = |i: usize| !frame.in_workspace((i % w) as u32, (i / w) as u32);
-            s.segments
-                .label_in(frame.depth(), &mask, f.segment_step_m as f32, outside);
+            label_segments(frame, &mask, f, &mut s.segments);
+            labelled = true;
             if f.segment_sites {
                 s.segments.moments_into(&mut s.seg_moments);
                 let mut seen: Vec<u32> = Vec::new();
@@ -560,7 +554,7 @@ impl GdiPlanner {
                     }
                     let (cu, cv) =
                         cluster_centre(&s.moments[c], &s.points, &s.clustering.labels, c, &mask);
-                    let l = s.segments.label_at((cu.round() as i64, cv.round() as i64));
+                    let l = s.segments.label_at(rounded(Pixel::new(cu, cv)));
                     if l == NONE || seen.contains(&l) {
                         continue;
                     }
@@ -857,6 +851,15 @@ impl GdiPlanner {
                 .then(x.index.cmp(&y.index))
         });
         if let Screen::Fitted(f) = &p.screen {
+            let rules = f.max_other_segment > 0.0
+                || f.max_face_skew_m > 0.0
+                || f.max_on_top > 0.0
+                || f.border_cut == BorderCut::Late;
+            // Every segment rule only reorders passing candidates, and only when the best one
+            // passes (`segment_rules`); `passing_late` with none passing is a no-op.
+            if rules && !labelled && s.ranked.first().is_some_and(|r| r.passes) {
+                label_segments(frame, &mask, f, &mut s.segments);
+            }
             if f.border_cut == BorderCut::Late {
                 let seg = &s.segments;
                 passing_late(&mut s.ranked, usize::MAX, |r| {
@@ -996,13 +999,12 @@ fn segment_rules(
         return;
     }
     let k = frame.intrinsics();
-    let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
     if f.max_face_skew_m > 0.0 {
         passing_late_within(
             ranked,
             usize::MAX,
             |r| r.skewed,
-            |r| segments.label_at(at(&r.cand)),
+            |r| segments.label_at(rounded(r.cand.center)),
         );
     }
     if f.max_other_segment > 0.0 {
@@ -1015,20 +1017,41 @@ fn segment_rules(
             let px_per_m = k.mean_focal() / c.depth_m;
             let nt = (0.5 * c.opening_m * px_per_m).round() as i64;
             let nw = (0.5 * gripper.finger_width_m * px_per_m).round() as i64;
-            let (sn, cs) = c.angle_rad.sin_cos();
-            let cells = (-nt..=nt).flat_map(|t| (-nw..=nw).map(move |b| (t as f64, b as f64)));
-            let px = cells.filter_map(|(t, b)| {
-                let u = (c.center.u + t * cs - b * sn).round() as i64;
-                let v = (c.center.v + t * sn + b * cs).round() as i64;
-                ((0..w).contains(&u) && (0..h).contains(&v) && depth.at_i(u, v) < z_tip)
-                    .then_some((v * w + u) as usize)
-            });
+            let px = band_pixels(c, nt, nw, (w, h))
+                .filter(|&(u, v)| depth.at_i(u, v) < z_tip)
+                .map(|(u, v)| (v * w + u) as usize);
             segments.second_share(px) > f.max_other_segment
         });
     }
     if f.max_on_top > 0.0 {
         on_top_late(frame, f, ranked, segments);
     }
+}
+
+/// Labels the depth-connected segments of `mask` (`FittedScreen::segment_step_m`), cut where
+/// they run on past the workspace's edge.
+fn label_segments(frame: &RgbdFrame, mask: &Mask, f: &FittedScreen, segments: &mut Segments) {
+    let w = frame.width() as usize;
+    let outside = |i: usize| !frame.in_workspace((i % w) as u32, (i / w) as u32);
+    segments.label_in(frame.depth(), mask, f.segment_step_m as f32, outside);
+}
+
+/// The in-image pixels of the band `half_len` pixels either side of `c`'s centre along its
+/// closing axis and `half_wid` across it, row by row along the axis.
+fn band_pixels(
+    c: &GraspCandidate,
+    half_len: i64,
+    half_wid: i64,
+    (w, h): (i64, i64),
+) -> impl Iterator<Item = (i64, i64)> + '_ {
+    let (sn, cs) = c.angle_rad.sin_cos();
+    (-half_len..=half_len)
+        .flat_map(move |t| (-half_wid..=half_wid).map(move |b| (t as f64, b as f64)))
+        .filter_map(move |(t, b)| {
+            let u = (c.center.u + t * cs - b * sn).round() as i64;
+            let v = (c.center.v + t * sn + b * cs).round() as i64;
+            ((0..w).contains(&u) && (0..h).contains(&v)).then_some((u, v))
+        })
 }
 
 /// The pixel holding `p` (rounded), as signed coordinates.
@@ -1039,12 +1062,19 @@ fn rounded(p: Pixel) -> (i64, i64) {
 /// The direction of the major axis of the pixels with moments `m` (n, Σu, Σv, Σu², Σv², Σuv;
 /// radians).
 fn major_axis(m: &[f64; 6]) -> f64 {
+    let (mu20, mu02, mu11) = central_moments(m);
+    0.5 * (2.0 * mu11).atan2(mu20 - mu02)
+}
+
+/// The central second moments (μ20, μ02, μ11) of the pixels with moments `m`.
+fn central_moments(m: &[f64; 6]) -> (f64, f64, f64) {
     let [cnt, su, sv, suu, svv, suv] = *m;
     let (mu, mv) = (su / cnt, sv / cnt);
-    let mu20 = suu / cnt - mu * mu;
-    let mu02 = svv / cnt - mv * mv;
-    let mu11 = suv / cnt - mu * mv;
-    0.5 * (2.0 * mu11).atan2(mu20 - mu02)
+    (
+        suu / cnt - mu * mu,
+        svv / cnt - mv * mv,
+        suv / cnt - mu * mv,
+    )
 }
 
 /// Cluster `c`'s grasp centre: its centroid, snapped onto the object when the centroid misses
@@ -1094,13 +1124,12 @@ fn segment_site(
         return None;
     }
     let (mu, mv) = (m[1] / cnt, m[2] / cnt);
-    if segments.label_at((mu.round() as i64, mv.round() as i64)) != l {
+    let (iu, iv) = rounded(Pixel::new(mu, mv));
+    if segments.label_at((iu, iv)) != l {
         return None;
     }
-    let z = centre_depth(frame.depth(), mu.round() as i64, mv.round() as i64, 1)?;
-    let mu20 = m[3] / cnt - mu * mu;
-    let mu02 = m[4] / cnt - mv * mv;
-    let mu11 = m[5] / cnt - mu * mv;
+    let z = centre_depth(frame.depth(), iu, iv, 1)?;
+    let (mu20, mu02, mu11) = central_moments(m);
     let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
     let minor_var = (0.5 * (mu20 + mu02) - half_diff).max(0.0);
     let width_m = 12f64.sqrt() * minor_var.sqrt() * z as f64 / frame.intrinsics().mean_focal();
@@ -1124,18 +1153,17 @@ fn on_top_late(frame: &RgbdFrame, f: &FittedScreen, ranked: &mut Vec<Ranked>, se
     let k = frame.intrinsics();
     let depth = frame.depth();
     let (w, h) = (i64::from(frame.width()), i64::from(frame.height()));
-    let at = |c: &GraspCandidate| (c.center.u.round() as i64, c.center.v.round() as i64);
     let mut on_top: Vec<Vec<u32>> = vec![Vec::new(); n_ok];
     let mut late = vec![false; n_ok];
     for (i, r) in ranked[..n_ok].iter().enumerate() {
         let c = &r.cand;
-        let own = segments.label_at(at(c));
+        let (cu, cv) = rounded(c.center);
+        let own = segments.label_at((cu, cv));
         if own == NONE {
             continue;
         }
         // The target's own surface at the centre (`depth_m` is the highest surface the
         // plates close over, which may be what lies on the target).
-        let (cu, cv) = at(c);
         let Some(z_own) = centre_depth(depth, cu, cv, 1) else {
             continue;
         };
@@ -1143,23 +1171,14 @@ fn on_top_late(frame: &RgbdFrame, f: &FittedScreen, ranked: &mut Vec<Ranked>, se
         let px_per_m = k.mean_focal() / c.depth_m;
         let nt = (0.5 * c.opening_m * px_per_m).round() as i64;
         let nb = (f.on_top_band_m * px_per_m).round() as i64;
-        let (sn, cs) = c.angle_rad.sin_cos();
         let (mut cells, mut above) = (0usize, 0usize);
-        for t in -nt..=nt {
-            for b in -nb..=nb {
-                let (t, b) = (t as f64, b as f64);
-                let u = (c.center.u + t * cs - b * sn).round() as i64;
-                let v = (c.center.v + t * sn + b * cs).round() as i64;
-                if !((0..w).contains(&u) && (0..h).contains(&v)) {
-                    continue;
-                }
-                cells += 1;
-                let l = segments.label_at((u, v));
-                if l != NONE && l != own && depth.at_i(u, v) < z_top {
-                    above += 1;
-                    if !on_top[i].contains(&l) {
-                        on_top[i].push(l);
-                    }
+        for (u, v) in band_pixels(c, nt, nb, (w, h)) {
+            cells += 1;
+            let l = segments.label_at((u, v));
+            if l != NONE && l != own && depth.at_i(u, v) < z_top {
+                above += 1;
+                if !on_top[i].contains(&l) {
+                    on_top[i].push(l);
                 }
             }
         }
@@ -1170,7 +1189,7 @@ fn on_top_late(frame: &RgbdFrame, f: &FittedScreen, ranked: &mut Vec<Ranked>, se
     }
     let labels: Vec<u32> = ranked[..n_ok]
         .iter()
-        .map(|r| segments.label_at(at(&r.cand)))
+        .map(|r| segments.label_at(rounded(r.cand.center)))
         .collect();
     let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
     reorder_late(ranked, &late, |i, j| {
