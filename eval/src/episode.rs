@@ -2,7 +2,7 @@
 
 use crate::error::{EvalError, Result};
 use crate::records::TrialRecord;
-use dispick::core::{Decision, Outcome, Pixel, Policy, RgbdFrame};
+use dispick::core::{Decision, GraspCandidate, Outcome, Pixel, Policy, RgbdFrame};
 use dispick::{DecisionTrace, Picker};
 use dispick_sim::{
     GraspCause, NO_OBJECT, ObjectId, ObjectSpec, PileParams, Scene, SimConfig, SimError,
@@ -283,6 +283,7 @@ fn try_heap<P: Policy + 'static>(
                 rec.grasp_depth_m = c.grasp_depth_m;
                 rec.centre_px = Some([c.center.u, c.center.v]);
                 rec.angle_deg = Some(c.angle_rad.to_degrees().rem_euclid(180.0));
+                rec.com_offset_m = target_id.and_then(|id| com_offset(&sim, c, id));
                 let out = match sim.grasp(c) {
                     Ok(out) => Some(out),
                     // A command the robot cannot execute is the planner's failed attempt.
@@ -294,6 +295,7 @@ fn try_heap<P: Policy + 'static>(
                         rec.success = out.success;
                         rec.multi_pick = out.multi_pick;
                         rec.lifted = out.lifted.len();
+                        rec.lifted_kinds = out.lifted_names.clone();
                         rec.lost = out.lost.len();
                         rec.robot_s = out.robot_seconds;
                         rec.sim_s = out.sim_seconds;
@@ -360,6 +362,22 @@ fn try_heap<P: Policy + 'static>(
         sim.scene_mut().remove_lost();
     }
     Ok(())
+}
+
+/// Where the target's centre of mass lies against a grasp in the table plane: `[distance
+/// from the closing line, signed offset along the closing axis]`, metres (ground truth).
+fn com_offset(sim: &Simulation, c: &GraspCandidate, id: ObjectId) -> Option<[f64; 2]> {
+    let com = sim.scene().object_centre(id).ok()?;
+    let camera = sim.camera();
+    let at = camera.camera_to_world(&c.point_camera_m);
+    let axis = camera.camera_dir_to_world(&dispick::core::Vector3::new(
+        c.angle_rad.cos(),
+        c.angle_rad.sin(),
+        0.0,
+    ));
+    let a = axis.xy().try_normalize(1e-9)?;
+    let d = (com - at).xy();
+    Some([(d.x * a.y - d.y * a.x).abs(), d.dot(&a)])
 }
 
 /// A record with the heap's labels filled in and everything else empty.

@@ -42,6 +42,10 @@ pub struct TrialRecord {
     pub multi_pick: bool,
     /// Objects lifted.
     pub lifted: usize,
+    /// Grasp: the kinds of the objects lifted (two or more in a multi-pick: which objects came
+    /// up together), from ground truth.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lifted_kinds: Vec<String>,
     /// Objects lost (left the workspace) during the action.
     pub lost: usize,
     /// Global clutter score of the frame.
@@ -89,6 +93,13 @@ pub struct TrialRecord {
     /// Executed grasp: the closing axis's angle in the image, degrees in [0, 180).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+    /// Executed grasp, from ground truth: where the target's centre of mass lies against the
+    /// grasp in the table plane, metres — `[across, along]`: its distance from the closing
+    /// line (the lever arm gravity has about it once the fingers hold: a cause of slips) and
+    /// its signed offset along the closing axis from the grasp centre. Logged, never shown to
+    /// the planner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub com_offset_m: Option<[f64; 2]>,
     /// Push: objects displaced by more than 5 mm.
     #[serde(default)]
     pub moved: usize,

@@ -78,6 +78,13 @@ fn any_policy_runs_on_the_heap_and_hears_every_outcome() {
         // Where the policy put the grasp: the image centre of the 160 x 120 frame, at 0°.
         assert_eq!(r.centre_px, Some([80.0, 60.0]));
         assert_eq!(r.angle_deg, Some(0.0));
+        // The target's centre of mass against the grasp: logged exactly when there is a
+        // target, and within the object's reach of the grasp centre.
+        assert_eq!(r.com_offset_m.is_some(), r.target.is_some(), "{r:?}");
+        assert_eq!(r.lifted_kinds.len(), r.lifted, "{r:?}");
+        if let Some([across, along]) = r.com_offset_m {
+            assert!((0.0..0.15).contains(&across) && along.abs() < 0.15, "{r:?}");
+        }
     }
     assert_eq!(recs.last().unwrap().action, "done");
     assert!(recs.iter().all(|r| r.heap_actions == recs.len()));
