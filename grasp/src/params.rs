@@ -292,6 +292,29 @@ pub struct FittedScreen {
     /// failing one (docs/EXPERIMENTS.md, session 13).
     #[serde(default)]
     pub segment_sites: bool,
+    /// Grasp sites on the objects k-means missed: for every depth-connected segment
+    /// (`segment_step_m`) that no cluster centre falls on and that covers at least this area
+    /// (m², at the support's depth), two candidates at the segment's centroid as
+    /// `segment_sites` makes them (0 = off). When k is below the objects in view — the k
+    /// estimate of a sparse scene is 1–2 — two overlapping objects share one cluster, whose
+    /// centre lands on the lower one, and the object lying on it (a screwdriver across a
+    /// sponge, scissors on a box) has no candidate; with `max_on_top` the grasp on the lower
+    /// object then waits behind one on the object on top.
+    #[serde(default)]
+    pub uncovered_sites_m2: f64,
+    /// Centre each cluster's grasp on its object along the plates: before the screen, the
+    /// centre moves along the plate direction (across the closing axis) onto the line through
+    /// the centroid of its depth-connected segment (`segment_step_m`), if the moved centre
+    /// is still on that segment (else halfway, else not at all). The plates then close
+    /// through the object's centre of mass instead of at the k-means piece's: on the
+    /// development heaps a third of the executed grasps had the target's centre of mass 1 cm
+    /// or more off the closing line, and they failed 8–25 % of the time against 2 % within
+    /// 1 cm (ground truth, `com_offset_m` in the trial records; docs/EXPERIMENTS.md,
+    /// session 14). The centring along the plates that the screen already does
+    /// (`centre_search_m`) needs both ends of the run at fingertip level in reach, which a
+    /// touching neighbour or a long object denies.
+    #[serde(default)]
+    pub centre_on_segment: bool,
     /// Nothing resting on the target: a grasp that passes the side tests but where more than
     /// this share of the band around its closing line (the opening by twice `on_top_band_m`)
     /// is another depth-connected segment standing more than `on_top_rise_m` above the
@@ -432,6 +455,8 @@ impl Default for FittedScreen {
             max_face_skew_m: 0.0,
             max_other_segment: default_max_other_segment(),
             segment_sites: false,
+            uncovered_sites_m2: 0.0,
+            centre_on_segment: false,
             max_on_top: 0.0,
             on_top_rise_m: default_on_top_rise(),
             on_top_band_m: default_on_top_band(),
@@ -464,6 +489,7 @@ impl FittedScreen {
             ("screen.max_face_skew_m", self.max_face_skew_m),
             ("screen.on_top_rise_m", self.on_top_rise_m),
             ("screen.on_top_band_m", self.on_top_band_m),
+            ("screen.uncovered_sites_m2", self.uncovered_sites_m2),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(ParamError::new(

@@ -25,8 +25,11 @@ const FREE_GDI: f64 = 100.0 - 1e-9;
 const REFINED_INDEX: usize = 1 << 40;
 /// Index offsets of the tie-break: segment sites first (a grasp centred on the object and
 /// square to it, where the screen scores it as well as a cluster's), then the clusters'
-/// candidates, then the refined search's.
+/// candidates, then the sites on segments no cluster covers, then the refined search's.
 const CLUSTER_INDEX: usize = 1 << 39;
+/// Tie-break offset of the sites on segments no cluster centre falls on (after the clusters'
+/// candidates: they win on their scores, or when a rule puts the others late).
+const UNCOVERED_INDEX: usize = CLUSTER_INDEX + (1 << 38);
 /// Step between the fingertip depths tried on rounded sides (m).
 const DEEPEN_STEP_M: f64 = 0.005;
 /// The deepest grasp leaves this much of the fingers above the grasped surface (m), so the
@@ -98,6 +101,8 @@ struct Site {
     centre: (f64, f64),
     angles: [f64; 2],
     cluster: usize,
+    /// On a segment that no cluster centre falls on (`uncovered_sites_m2`).
+    uncovered: bool,
 }
 
 /// A candidate with what the ranking reads besides its scores.
@@ -540,34 +545,73 @@ impl GdiPlanner {
         let skip_cut = fitted_screen.is_some_and(|f| f.border_cut == BorderCut::Skip);
         let mut labelled = false;
         s.sites.clear();
+        let centre_seg = fitted_screen.is_some_and(|f| f.centre_on_segment);
         if let Some(f) = fitted_screen
-            && (f.segment_sites || skip_cut)
+            && (f.segment_sites || f.uncovered_sites_m2 > 0.0 || skip_cut || centre_seg)
         {
             label_segments(frame, &mask, f, &mut s.segments);
             labelled = true;
-            if f.segment_sites {
+            if f.segment_sites || f.uncovered_sites_m2 > 0.0 || centre_seg {
                 s.segments.moments_into(&mut s.seg_moments);
-                let mut seen: Vec<u32> = Vec::new();
-                for c in 0..n_clusters {
-                    if s.moments[c][0] == 0.0 {
-                        continue;
-                    }
-                    let (cu, cv) =
-                        cluster_centre(&s.moments[c], &s.points, &s.clustering.labels, c, &mask);
-                    let l = s.segments.label_at(rounded(Pixel::new(cu, cv)));
-                    if l == NONE || seen.contains(&l) {
-                        continue;
-                    }
-                    seen.push(l);
-                    if let Some(site) = segment_site(
+                // The segment under each cluster centre (NONE: the centre is off them all).
+                let covered: Vec<(usize, u32, (f64, f64))> = (0..n_clusters)
+                    .filter(|&c| s.moments[c][0] > 0.0)
+                    .map(|c| {
+                        let cc = cluster_centre(
+                            &s.moments[c],
+                            &s.points,
+                            &s.clustering.labels,
+                            c,
+                            &mask,
+                        );
+                        (c, s.segments.label_at(rounded(Pixel::new(cc.0, cc.1))), cc)
+                    })
+                    .collect();
+                let is_covered = |l: u32| covered.iter().any(|&(_, cl, _)| cl == l);
+                let site_of = |l: u32, c: usize| {
+                    segment_site(
                         &s.seg_moments[l as usize],
                         l,
                         &s.segments,
                         frame,
                         p.gripper.max_opening_m,
                         c,
-                    ) {
-                        s.sites.push(site);
+                    )
+                };
+                if f.segment_sites {
+                    let mut seen: Vec<u32> = Vec::new();
+                    for &(c, l, _) in &covered {
+                        if l == NONE || seen.contains(&l) {
+                            continue;
+                        }
+                        seen.push(l);
+                        s.sites.extend(site_of(l, c));
+                    }
+                }
+                if f.uncovered_sites_m2 > 0.0 && !covered.is_empty() {
+                    // A pixel's area at the support's depth, m².
+                    let px_m = support_depth / frame.intrinsics().mean_focal();
+                    let min_px = f.uncovered_sites_m2 / (px_m * px_m);
+                    for (l, m) in s.seg_moments.iter().enumerate() {
+                        let l = l as u32;
+                        if m[0] < min_px.max(1.0) || is_covered(l) {
+                            continue;
+                        }
+                        // Reported as the nearest cluster's candidate.
+                        let (mu, mv) = (m[1] / m[0], m[2] / m[0]);
+                        let nearest = covered
+                            .iter()
+                            .min_by(|a, b| {
+                                let d = |x: &(usize, u32, (f64, f64))| {
+                                    (x.2.0 - mu).powi(2) + (x.2.1 - mv).powi(2)
+                                };
+                                d(a).total_cmp(&d(b))
+                            })
+                            .map_or(0, |x| x.0);
+                        s.sites.extend(site_of(l, nearest).map(|st| Site {
+                            uncovered: true,
+                            ..st
+                        }));
                     }
                 }
             }
@@ -676,8 +720,7 @@ impl GdiPlanner {
                         }
                     }
                 }
-                for (oi, &(cu, cv)) in centres[..n_centres].iter().enumerate() {
-                    let (iu, iv) = (cu.round() as i64, cv.round() as i64);
+                for (oi, &(cu0, cv0)) in centres[..n_centres].iter().enumerate() {
                     let angles: &[f64] = if let Some((_, st)) = &site {
                         &st.angles
                     } else if pass == 1 {
@@ -693,22 +736,49 @@ impl GdiPlanner {
                             ],
                         }
                     };
-                    let Some(z_c) = centre_depth(frame.depth(), iu, iv, p.center_depth_radius)
-                    else {
-                        rectangles += angles.len();
-                        rejected += angles.len();
-                        continue;
-                    };
-                    let g = self.geometry(frame, support, iu, iv, support_depth, z_c)?;
-                    let fitted = match &p.screen {
-                        Screen::Paper => None,
-                        Screen::Fitted(f) => {
-                            Some(self.fitted_geometry(frame, support, iu, iv, z_c, f))
-                        }
-                    };
+                    // The centre's depth and rectangle geometry, per distinct centre pixel
+                    // (every angle shares the cluster's centre unless `centre_on_segment`
+                    // moves it along that angle's plates).
+                    let mut at_centre: Option<((i64, i64), Option<_>)> = None;
                     for (ai, &raw_angle) in angles.iter().enumerate() {
                         rectangles += 1;
                         let angle = raw_angle.rem_euclid(PI);
+                        let (cu, cv) = if centre_seg && site.is_none() {
+                            on_segment_line(&s.segments, &s.seg_moments, (cu0, cv0), angle)
+                        } else {
+                            (cu0, cv0)
+                        };
+                        let (iu, iv) = (cu.round() as i64, cv.round() as i64);
+                        if at_centre.as_ref().is_none_or(|(at, _)| *at != (iu, iv)) {
+                            let here =
+                                match centre_depth(frame.depth(), iu, iv, p.center_depth_radius) {
+                                    None => None,
+                                    Some(z_c) => {
+                                        let g = self.geometry(
+                                            frame,
+                                            support,
+                                            iu,
+                                            iv,
+                                            support_depth,
+                                            z_c,
+                                        )?;
+                                        let fitted =
+                                            match &p.screen {
+                                                Screen::Paper => None,
+                                                Screen::Fitted(f) => Some(self.fitted_geometry(
+                                                    frame, support, iu, iv, z_c, f,
+                                                )),
+                                            };
+                                        Some((z_c, g, fitted))
+                                    }
+                                };
+                            at_centre = Some(((iu, iv), here));
+                        }
+                        let Some((_, Some((z_c, g, fitted)))) = &at_centre else {
+                            rejected += 1;
+                            continue;
+                        };
+                        let (z_c, g) = (*z_c, g);
                         let scored = match &fitted {
                             None => score_rect(
                                 frame.depth(),
@@ -818,8 +888,8 @@ impl GdiPlanner {
                         (cand.cluster, cand.grasp_depth_m) = (c, deeper);
                         s.ranked.push(Ranked {
                             cand,
-                            index: if let Some((j, _)) = site {
-                                j * 2 + ai
+                            index: if let Some((j, st)) = site {
+                                (if st.uncovered { UNCOVERED_INDEX } else { 0 }) + j * 2 + ai
                             } else if pass == 0 {
                                 CLUSTER_INDEX + c * angles.len() + ai
                             } else {
@@ -1141,7 +1211,33 @@ fn segment_site(
         centre: (mu, mv),
         angles: [major + FRAC_PI_2, major],
         cluster,
+        uncovered: false,
     })
+}
+
+/// [`FittedScreen::centre_on_segment`]: `(cu, cv)` moved along the plates of a grasp closing
+/// at `angle` onto the line through the centroid of its depth segment, when the moved centre
+/// is still on that segment; else halfway there, if that is; else unmoved.
+fn on_segment_line(
+    segments: &Segments,
+    moments: &[[f64; 6]],
+    (cu, cv): (f64, f64),
+    angle: f64,
+) -> (f64, f64) {
+    let l = segments.label_at(rounded(Pixel::new(cu, cv)));
+    let Some(m) = moments.get(l as usize).filter(|m| m[0] >= 1.0) else {
+        return (cu, cv);
+    };
+    let (sn, cs) = angle.sin_cos();
+    let (pu, pv) = (-sn, cs);
+    let t = (m[1] / m[0] - cu) * pu + (m[2] / m[0] - cv) * pv;
+    for f in [1.0, 0.5] {
+        let (u, v) = (cu + f * t * pu, cv + f * t * pv);
+        if segments.label_at(rounded(Pixel::new(u, v))) == l {
+            return (u, v);
+        }
+    }
+    (cu, cv)
 }
 
 /// The nothing-on-top rule ([`FittedScreen::max_on_top`]): each passing candidate with

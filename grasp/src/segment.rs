@@ -21,8 +21,8 @@ pub(crate) struct Segments {
 impl Segments {
     /// Labels the 4-connected segments of `mask` in which neighbouring pixels differ in depth
     /// by at most `step_m` (a steep silhouette between two touching objects separates them;
-    /// a flat top or a gentle slope does not). Pixels without depth belong to none.
-    /// Labels the depth-connected segments of `mask`; a segment is also cut
+    /// a flat top or a gentle slope does not). Pixels without depth belong to none. A
+    /// segment is also cut
     /// ([`Segments::cut`]) where it reaches the image border or where its surface runs on,
     /// within `step_m`, into a pixel outside the workspace (`outside(index)`).
     pub(crate) fn label_in(
@@ -74,9 +74,8 @@ impl Segments {
         }
     }
 
-    /// The label of the segment under pixel `(u, v)` (`u32::MAX` off the mask).
     /// Per segment, the pixel count and the sums Σu, Σv, Σu², Σv², Σuv over its pixels
-    /// (indexed by label; after [`Segments::label`]).
+    /// (indexed by label; after [`Segments::label_in`]).
     pub(crate) fn moments_into(&self, out: &mut Vec<[f64; 6]>) {
         out.clear();
         for (i, &l) in self.labels.iter().enumerate() {
@@ -100,6 +99,7 @@ impl Segments {
         self.cut.get(l as usize).copied().unwrap_or(false)
     }
 
+    /// The label of the segment under pixel `(u, v)` ([`NONE`] off the mask).
     pub(crate) fn label_at(&self, (u, v): (i64, i64)) -> u32 {
         if u < 0 || v < 0 || u as usize >= self.width || v as usize >= self.height {
             return NONE;

@@ -866,3 +866,73 @@ fn an_object_the_image_border_cuts_waits_or_is_skipped() {
     assert_eq!(late.len(), keep.len());
     assert!(!skip.is_empty() && !skip.iter().any(on_cut));
 }
+
+#[test]
+fn an_object_k_means_misses_gets_sites_and_is_picked_before_the_one_under_it() {
+    // A flat 12 x 8 cm box, 1.5 cm tall, with a 1.6 cm bar lying across its top edge and
+    // running 18 cm on past it (1.2 cm above the box's top). With k = 1 the only cluster's
+    // centre lies on the box: the bar has no candidate of its own.
+    let f = frame(
+        &[(100, 80, 160, 120, 0.015), (130, 83, 250, 91, 0.027)],
+        &[],
+    );
+    let planner = |uncovered_sites_m2: f64, max_on_top: f64| {
+        six_angles(
+            FittedScreen {
+                uncovered_sites_m2,
+                max_on_top,
+                ..FittedScreen::default()
+            },
+            1,
+        )
+    };
+    let on_bar = |g: &GraspCandidate| (83.0..91.0).contains(&g.center.v);
+    let plain = plan(&planner(0.0, 0.0), &f);
+    let sites = plan(&planner(0.0004, 0.0), &f);
+    let both = plan(&planner(0.0004, 0.03), &f);
+    assert!(!plain.iter().any(on_bar), "no cluster on the bar");
+    // The bar's sites exist (closing across it at its centroid) and come after the box's
+    // candidates in ties; with the nothing-on-top rule the bar is grasped first.
+    let bar = sites.iter().find(|g| on_bar(g)).expect("a site on the bar");
+    assert!((bar.center.u - 190.0).abs() < 3.0, "{:?}", bar.center);
+    assert!(
+        bar.angle_rad.sin().abs() > 0.9,
+        "across the bar: {}",
+        bar.angle_rad
+    );
+    assert!(on_bar(&both[0]), "{:?}", both[0].center);
+    // A threshold above the bar's area leaves the plan as it was.
+    assert_eq!(plan(&planner(0.01, 0.0), &f), plain);
+}
+
+#[test]
+fn centring_on_the_segment_moves_a_piece_grasp_to_the_object_s_middle() {
+    // A 4 cm wide, 24 cm long, 5 cm tall bar (20 x 120 px) alone: with k = 2 each cluster is
+    // half the bar, 6 cm from its middle, and the run along the plates reaches past the
+    // 12 cm the screen's own centring searches, so without the option the grasp stays on
+    // the piece's centre.
+    let f = frame(&[(150, 60, 170, 180, 0.05)], &[]);
+    let planner = |centre_on_segment: bool| {
+        six_angles(
+            FittedScreen {
+                centre_on_segment,
+                ..FittedScreen::default()
+            },
+            2,
+        )
+    };
+    let across = |g: &GraspCandidate| g.angle_rad.cos().abs() > 0.9;
+    let off_middle = |g: &GraspCandidate| (g.center.v - 119.5).abs();
+    let without = plan(&planner(false), &f);
+    let with = plan(&planner(true), &f);
+    let w0 = without.iter().find(|g| across(g)).unwrap();
+    let w1 = with.iter().find(|g| across(g)).unwrap();
+    assert!(off_middle(w0) > 20.0, "{:?}", w0.center);
+    assert!(off_middle(w1) < 2.0, "{:?}", w1.center);
+    assert!((w1.center.u - 159.5).abs() < 1.5, "{:?}", w1.center);
+    assert!(
+        across(&with[0]),
+        "the best closes across the bar: {}",
+        with[0].angle_rad
+    );
+}
