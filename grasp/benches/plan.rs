@@ -57,13 +57,32 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // Session 13's options all on: segment sites, nothing on top, cut objects late.
+        // Session 13's options all on: segment sites, nothing on top (a default since session
+        // 14), cut objects late.
         (
             "fitted_all_options",
             Screen::Fitted(FittedScreen {
                 segment_sites: true,
                 max_on_top: 0.03,
                 border_cut: BorderCut::Late,
+                ..FittedScreen::default()
+            }),
+        ),
+        // Session 14's: each grasp centred on its segment along the plates.
+        (
+            "fitted_centre_on_segment",
+            Screen::Fitted(FittedScreen {
+                centre_on_segment: true,
+                ..FittedScreen::default()
+            }),
+        ),
+        // The default before session 14: no sites on the segments no cluster covers, no
+        // nothing-on-top rule (what the two cost the default).
+        (
+            "fitted_session13",
+            Screen::Fitted(FittedScreen {
+                uncovered_sites_m2: 0.0,
+                max_on_top: 0.0,
                 ..FittedScreen::default()
             }),
         ),
