@@ -591,10 +591,16 @@ impl GdiPlanner {
                 if f.uncovered_sites_m2 > 0.0 && !covered.is_empty() {
                     // A pixel's area at the support's depth, m².
                     let px_m = support_depth / frame.intrinsics().mean_focal();
+                    // No support depth for the scale: no size to hold segments to, no sites.
                     let min_px = f.uncovered_sites_m2 / (px_m * px_m);
+                    let min_px = if min_px.is_finite() {
+                        min_px.max(1.0)
+                    } else {
+                        f64::INFINITY
+                    };
                     for (l, m) in s.seg_moments.iter().enumerate() {
                         let l = l as u32;
-                        if m[0] < min_px.max(1.0) || is_covered(l) {
+                        if m[0] < min_px || is_covered(l) {
                             continue;
                         }
                         // Reported as the nearest cluster's candidate.
