@@ -785,7 +785,7 @@ impl GdiPlanner {
                             continue;
                         };
                         let (z_c, g) = (*z_c, g);
-                        let scored = match &fitted {
+                        let scored = match fitted {
                             None => score_rect(
                                 frame.depth(),
                                 cu,
@@ -793,7 +793,7 @@ impl GdiPlanner {
                                 angle,
                                 z_c,
                                 p.hct_m as f32,
-                                &g,
+                                g,
                                 p.free_median_radius,
                                 p.refinement,
                                 &mut s.rect,
