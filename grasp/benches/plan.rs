@@ -57,8 +57,7 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // Session 13's options all on: segment sites, nothing on top (a default since session
-        // 14), cut objects late.
+        // Session 13's options all on: segment sites, nothing on top, cut objects late.
         (
             "fitted_all_options",
             Screen::Fitted(FittedScreen {
@@ -76,13 +75,12 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // The default before session 14: no sites on the segments no cluster covers, no
-        // nothing-on-top rule (what the two cost the default).
+        // Session 14's: sites on the segments no cluster covers, with nothing on top.
         (
-            "fitted_session13",
+            "fitted_uncovered_sites",
             Screen::Fitted(FittedScreen {
-                uncovered_sites_m2: 0.0,
-                max_on_top: 0.0,
+                uncovered_sites_m2: 0.0004,
+                max_on_top: 0.03,
                 ..FittedScreen::default()
             }),
         ),
