@@ -57,12 +57,12 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // Session 13's options all on: segment sites, nothing on top, cut objects late.
+        // Session 13's options all on: segment sites, nothing on top (a default since session
+        // 15), cut objects late.
         (
             "fitted_all_options",
             Screen::Fitted(FittedScreen {
                 segment_sites: true,
-                max_on_top: 0.03,
                 border_cut: BorderCut::Late,
                 ..FittedScreen::default()
             }),
@@ -75,12 +75,13 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // Session 14's: sites on the segments no cluster covers, with nothing on top.
+        // The default before session 15: no sites on the segments no cluster covers, no
+        // nothing-on-top rule (what the two cost the default).
         (
-            "fitted_uncovered_sites",
+            "fitted_session14",
             Screen::Fitted(FittedScreen {
-                uncovered_sites_m2: 0.0004,
-                max_on_top: 0.03,
+                uncovered_sites_m2: 0.0,
+                max_on_top: 0.0,
                 ..FittedScreen::default()
             }),
         ),

@@ -299,15 +299,18 @@ pub struct FittedScreen {
     /// estimate of a sparse scene is 1–2 — two overlapping objects share one cluster, whose
     /// centre lands on the lower one, and the object lying on it (a screwdriver across a
     /// sponge, scissors on a box) has no candidate; with `max_on_top` the grasp on the lower
-    /// object then waits behind one on the object on top. Off by default. In the simulator,
-    /// at 4 cm² with `max_on_top` 0.03, multi-picks fell on every optimised variant at all
-    /// four seeds (development heaps 101 / 102: 29 → 26 and 34 → 24 for
-    /// Grasp-optim-adaptive, 30 → 23 and 36 → 22 for Disperse+Grasp+; Table I seeds 0 / 2 in
-    /// docs/EXPERIMENTS.md, session 14); but on a real frame (the shared tilted M2T2 view)
-    /// a segment that is not an object — structure the object mask holds besides the
-    /// objects — got a site among the three best candidates. A cell whose object mask holds
-    /// only objects (a clean tabletop or bin) can turn it on.
-    #[serde(default)]
+    /// object then waits behind one on the object on top. A segment whose edge to the
+    /// workspace's off-mask pixels runs on flush into them (within `segment_step_m`) along
+    /// more than half of it gets no site: that is a patch of the support the object mask
+    /// holds (a warped or tilted table's far end), not an object lying on another. 4 cm² by
+    /// default (since session 15; with `max_on_top` 0.03): in the simulator multi-picks fell
+    /// on every optimised variant at all four seeds (development heaps 101 / 102: 29 → 26 and
+    /// 34 → 24 for Grasp-optim-adaptive, 30 → 23 and 36 → 22 for Disperse+Grasp+; Table I
+    /// seeds 0 / 2 in docs/EXPERIMENTS.md, session 14). Without the flush test (session 14)
+    /// a table patch on the shared tilted M2T2 frame got a site among the three best
+    /// candidates; with it, every site on the seven shared frames with object masks lies on
+    /// an object, and the simulator's heaps (top-down camera, flat table) plan as before.
+    #[serde(default = "default_uncovered_sites")]
     pub uncovered_sites_m2: f64,
     /// Centre each cluster's grasp on its object along the plates: before the screen, the
     /// centre moves along the plate direction (across the closing axis) onto the line through
@@ -333,12 +336,12 @@ pub struct FittedScreen {
     /// goes after the others that pass with finger footprints at least as free (GDI; 0 =
     /// off). Lifting an object lifts what lies on it; a taller neighbour beside the target
     /// cannot stand in this band, where the plates close. A late grasp may also go behind a
-    /// passing grasp on the object standing on its target, whatever that grasp's GDI. Off
-    /// by default: alone (session 13), multi-picks 29 → 28 and 34 → 36 on the development
-    /// heaps — the object on top seldom had a candidate, since it shared the lower object's
-    /// cluster; at 0.03 with `uncovered_sites_m2`, 29 → 26 and 34 → 24 (docs/EXPERIMENTS.md,
-    /// sessions 13 and 14).
-    #[serde(default)]
+    /// passing grasp on the object standing on its target, whatever that grasp's GDI. 0.03
+    /// by default (since session 15): alone (session 13), multi-picks 29 → 28 and 34 → 36
+    /// on the development heaps — the object on top seldom had a candidate, since it shared
+    /// the lower object's cluster; with `uncovered_sites_m2` at 4 cm², 29 → 26 and 34 → 24
+    /// (docs/EXPERIMENTS.md, sessions 13 and 14).
+    #[serde(default = "default_max_on_top")]
     pub max_on_top: f64,
     /// See `max_on_top` (m).
     #[serde(default = "default_on_top_rise")]
@@ -352,6 +355,14 @@ pub struct FittedScreen {
     /// `Skip` suits a cell whose camera must see a whole object before it is grasped.
     #[serde(default)]
     pub border_cut: BorderCut,
+}
+
+fn default_uncovered_sites() -> f64 {
+    0.0004
+}
+
+fn default_max_on_top() -> f64 {
+    0.03
 }
 
 fn default_on_top_rise() -> f64 {
@@ -467,9 +478,9 @@ impl Default for FittedScreen {
             max_face_skew_m: 0.0,
             max_other_segment: default_max_other_segment(),
             segment_sites: false,
-            uncovered_sites_m2: 0.0,
+            uncovered_sites_m2: default_uncovered_sites(),
             centre_on_segment: false,
-            max_on_top: 0.0,
+            max_on_top: default_max_on_top(),
             on_top_rise_m: default_on_top_rise(),
             on_top_band_m: default_on_top_band(),
             border_cut: BorderCut::Keep,

@@ -30,6 +30,11 @@ const CLUSTER_INDEX: usize = 1 << 39;
 /// Tie-break offset of the sites on segments no cluster centre falls on (after the clusters'
 /// candidates: they win on their scores, or when a rule puts the others late).
 const UNCOVERED_INDEX: usize = CLUSTER_INDEX + (1 << 38);
+/// Uncovered segments (`uncovered_sites_m2`) whose edge to the off-mask pixels around them is
+/// flush with them on more than this share get no site: on the shared real frames the patches
+/// of table the object mask holds run on flush along 80–100 % of their edge, objects along
+/// 0–15 % (an object lying on another has no such edge at all).
+const MAX_UNCOVERED_FLUSH: f64 = 0.5;
 /// Step between the fingertip depths tried on rounded sides (m).
 const DEEPEN_STEP_M: f64 = 0.005;
 /// The deepest grasp leaves this much of the fingers above the grasped surface (m), so the
@@ -600,7 +605,14 @@ impl GdiPlanner {
                     };
                     for (l, m) in s.seg_moments.iter().enumerate() {
                         let l = l as u32;
-                        if m[0] < min_px || is_covered(l) {
+                        // Only what stands up from its surroundings: a segment whose edge
+                        // runs on flush into the pixels off the mask around it is a patch of
+                        // the support the object mask holds (a warped or tilted table's far
+                        // end), not an object lying on another.
+                        if m[0] < min_px
+                            || is_covered(l)
+                            || s.segments.flush_share(l) > MAX_UNCOVERED_FLUSH
+                        {
                             continue;
                         }
                         // Reported as the nearest cluster's candidate.

@@ -13,6 +13,9 @@ pub(crate) struct Segments {
     labels: Vec<u32>,
     /// Per label: whether the segment reaches the image's outermost rows or columns.
     cut: Vec<bool>,
+    /// Per label: the segment's edges to pixels in the workspace, off the mask, with depth,
+    /// and how many of them are flush (the surface runs on within the step).
+    edges: Vec<[u32; 2]>,
     stack: Vec<u32>,
     width: usize,
     height: usize,
@@ -40,6 +43,7 @@ impl Segments {
         let m = mask.data();
         let mut id = 0u32;
         self.cut.clear();
+        self.edges.clear();
         let on_border = |i: usize| {
             let (u, v) = (i % w, i / w);
             u == 0 || v == 0 || u + 1 == w || v + 1 == h
@@ -50,6 +54,7 @@ impl Segments {
             }
             self.labels[seed] = id;
             self.cut.push(false);
+            self.edges.push([0, 0]);
             self.stack.clear();
             self.stack.push(seed as u32);
             while let Some(i) = self.stack.pop() {
@@ -65,8 +70,14 @@ impl Segments {
                             self.labels[j] = id;
                             self.stack.push(j as u32);
                         }
-                    } else if near && outside(j) {
-                        self.cut[id as usize] = true;
+                    } else if outside(j) {
+                        if near {
+                            self.cut[id as usize] = true;
+                        }
+                    } else if z[j].is_finite() {
+                        let e = &mut self.edges[id as usize];
+                        e[0] += 1;
+                        e[1] += u32::from(near);
                     }
                 }
             }
@@ -97,6 +108,18 @@ impl Segments {
     /// Whether segment `l` reaches the image border (false for [`NONE`]).
     pub(crate) fn cut(&self, l: u32) -> bool {
         self.cut.get(l as usize).copied().unwrap_or(false)
+    }
+
+    /// The share of segment `l`'s edge to off-mask pixels with depth in the workspace where
+    /// its surface runs on flush into them (within the step): near 1 for a patch of the
+    /// support itself that the object mask holds (a warped or tilted table's far end), small
+    /// for an object, whose silhouette is a depth step above what it stands on; 0 when the
+    /// segment has no such edge (it lies on other segments) or for [`NONE`].
+    pub(crate) fn flush_share(&self, l: u32) -> f64 {
+        match self.edges.get(l as usize) {
+            Some(&[n, f]) if n > 0 => f64::from(f) / f64::from(n),
+            _ => 0.0,
+        }
     }
 
     /// The label of the segment under pixel `(u, v)` ([`NONE`] off the mask).

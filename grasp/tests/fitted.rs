@@ -68,16 +68,28 @@ fn six_angles(screen: FittedScreen, k: usize) -> GdiPlanner {
     .unwrap()
 }
 
-/// The default fitted screen with the one-segment rule off: tests of other rules see them alone.
+/// The default fitted screen without the rules between segments (one segment, sites on
+/// what k-means missed, nothing on top): tests of other rules see them alone.
 fn alone() -> FittedScreen {
     FittedScreen {
         max_other_segment: 0.0,
+        ..one_segment()
+    }
+}
+
+/// The default fitted screen with the one-segment rule but without the uncovered-segment
+/// sites and the nothing-on-top rule.
+fn one_segment() -> FittedScreen {
+    FittedScreen {
+        uncovered_sites_m2: 0.0,
+        max_on_top: 0.0,
         ..FittedScreen::default()
     }
 }
 
 fn fitted_k3() -> GdiPlanner {
     GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(one_segment()),
         k_policy: KPolicy::Fixed(3),
         ..*fitted().params()
     })
@@ -934,5 +946,50 @@ fn centring_on_the_segment_moves_a_piece_grasp_to_the_object_s_middle() {
         across(&with[0]),
         "the best closes across the bar: {}",
         with[0].angle_rad
+    );
+}
+
+#[test]
+fn a_patch_of_support_in_the_mask_gets_no_uncovered_site() {
+    // With k = 1 the only cluster's centre lies on a 12 x 8 cm box; 12 cm beside it stands
+    // either a 6 cm square box, 2 cm tall, or a hill of the same height whose sides fall
+    // 1 mm per pixel — a warped table's bump, whose edge runs on flush into the table
+    // around it. The box k-means missed gets a site, the hill none.
+    let hill = |z: &mut [f32]| {
+        for v in 155..196u32 {
+            for u in 210..251u32 {
+                let r = u.abs_diff(230).max(v.abs_diff(175)) as f32;
+                let d = &mut z[(v * W + u) as usize];
+                *d = d.min(TABLE - (0.02 - 0.001 * r).max(0.0));
+            }
+        }
+    };
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in 80..120u32 {
+        for u in 100..160u32 {
+            z[(v * W + u) as usize] = TABLE - 0.015;
+        }
+    }
+    hill(&mut z);
+    let with_hill = height_field(z);
+    let with_box = frame(
+        &[(100, 80, 160, 120, 0.015), (215, 160, 245, 190, 0.02)],
+        &[],
+    );
+    let planner = six_angles(
+        FittedScreen {
+            uncovered_sites_m2: 0.0004,
+            ..FittedScreen::default()
+        },
+        1,
+    );
+    let beside = |g: &GraspCandidate| g.center.u > 200.0 && g.center.v > 150.0;
+    assert!(
+        plan(&planner, &with_box).iter().any(beside),
+        "a site on the box"
+    );
+    assert!(
+        !plan(&planner, &with_hill).iter().any(beside),
+        "no site on the hill"
     );
 }
