@@ -76,12 +76,13 @@ fn plan(c: &mut Criterion) {
             }),
         ),
         // The default before session 15: no sites on the segments no cluster covers, no
-        // nothing-on-top rule (what the two cost the default).
+        // nothing-on-top rule, no long-axis rule (what the three cost the default).
         (
             "fitted_session14",
             Screen::Fitted(FittedScreen {
                 uncovered_sites_m2: 0.0,
                 max_on_top: 0.0,
+                long_axis_late: 0.0,
                 ..FittedScreen::default()
             }),
         ),

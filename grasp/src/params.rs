@@ -329,6 +329,23 @@ pub struct FittedScreen {
     /// every try.
     #[serde(default)]
     pub centre_on_segment: bool,
+    /// Closing across a long object before closing along it: a grasp that passes the side
+    /// tests but closes within 45° of the major axis of its depth-connected segment
+    /// (`segment_step_m`), when that segment is at least this many times longer than it is
+    /// wide (the square root of the ratio of its second moments' eigenvalues: L / W for an
+    /// L x W rectangle), goes after the other passing grasps on the same segment with finger
+    /// footprints at least as free (GDI; 0 = off). The plates then meet the object's long
+    /// sides, not its ends: the ends of a marker or a screwdriver are small, rounded faces
+    /// far apart, the plate that touches first pushes the object along its axis, and it
+    /// squirts out — the steepness tie-break prefers exactly those flat-ended grasps.
+    /// 2.5 by default (session 15): on the development heaps (seeds 101 / 102, 2000 attempts
+    /// of Grasp-optim-adaptive each) the large marker's failures fell from 20 / 9 to 5 / 5,
+    /// empty closes 31 → 19 and 37 → 36, GS 94.7 → 95.5 and 95.1 → 95.2 % (docs/EXPERIMENTS.md,
+    /// session 15). A local version (the segment's run through the centre along the closing
+    /// axis against its run along the plates, meant for a clamp's spine as well) did no
+    /// better: 95.2 / 95.4 %, the clamp's failures 11 / 5 against 8 / 7.
+    #[serde(default = "default_long_axis_late")]
+    pub long_axis_late: f64,
     /// Nothing resting on the target: a grasp that passes the side tests but where more than
     /// this share of the band around its closing line (the opening by twice `on_top_band_m`)
     /// is another depth-connected segment standing more than `on_top_rise_m` above the
@@ -355,6 +372,10 @@ pub struct FittedScreen {
     /// `Skip` suits a cell whose camera must see a whole object before it is grasped.
     #[serde(default)]
     pub border_cut: BorderCut,
+}
+
+fn default_long_axis_late() -> f64 {
+    2.5
 }
 
 fn default_uncovered_sites() -> f64 {
@@ -481,6 +502,7 @@ impl Default for FittedScreen {
             uncovered_sites_m2: default_uncovered_sites(),
             centre_on_segment: false,
             max_on_top: default_max_on_top(),
+            long_axis_late: default_long_axis_late(),
             on_top_rise_m: default_on_top_rise(),
             on_top_band_m: default_on_top_band(),
             border_cut: BorderCut::Keep,
@@ -520,6 +542,15 @@ impl FittedScreen {
                     format!("must be finite and in [0, 0.5] m, got {v}"),
                 ));
             }
+        }
+        if !(self.long_axis_late.is_finite() && (0.0..=100.0).contains(&self.long_axis_late)) {
+            return Err(ParamError::new(
+                "screen.long_axis_late",
+                format!(
+                    "must be finite and in [0, 100] (an elongation), got {}",
+                    self.long_axis_late
+                ),
+            ));
         }
         if self.rise_checks > 1000 {
             return Err(ParamError::new(

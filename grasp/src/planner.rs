@@ -16,7 +16,7 @@ use dispick_core::{
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, FRAC_PI_4, PI};
 use std::sync::Mutex;
 
 /// GDI at which both finger footprints are free (percent, with rounding slack).
@@ -549,6 +549,8 @@ impl GdiPlanner {
         // else after the ranking, and only if a rule will read them there.
         let skip_cut = fitted_screen.is_some_and(|f| f.border_cut == BorderCut::Skip);
         let mut labelled = false;
+        // Whether `s.seg_moments` holds this frame's segment moments.
+        let mut have_moments = false;
         s.sites.clear();
         let centre_seg = fitted_screen.is_some_and(|f| f.centre_on_segment);
         if let Some(f) = fitted_screen
@@ -558,6 +560,7 @@ impl GdiPlanner {
             labelled = true;
             if f.segment_sites || f.uncovered_sites_m2 > 0.0 || centre_seg {
                 s.segments.moments_into(&mut s.seg_moments);
+                have_moments = true;
                 // The segment under each cluster centre (NONE: the centre is off them all).
                 let covered: Vec<(usize, u32, (f64, f64))> = (0..n_clusters)
                     .filter(|&c| s.moments[c][0] > 0.0)
@@ -942,6 +945,7 @@ impl GdiPlanner {
             let rules = f.max_other_segment > 0.0
                 || f.max_face_skew_m > 0.0
                 || f.max_on_top > 0.0
+                || f.long_axis_late > 0.0
                 || f.border_cut == BorderCut::Late;
             // Every segment rule only reorders passing candidates, and only when the best one
             // passes (`segment_rules`); `passing_late` with none passing is a no-op.
@@ -953,6 +957,12 @@ impl GdiPlanner {
                 passing_late(&mut s.ranked, usize::MAX, |r| {
                     seg.cut(seg.label_at(rounded(r.cand.center)))
                 });
+            }
+            if f.long_axis_late > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
+                if !have_moments {
+                    s.segments.moments_into(&mut s.seg_moments);
+                }
+                long_axis_late(f.long_axis_late, &mut s.ranked, &s.segments, &s.seg_moments);
             }
             if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 || f.max_on_top > 0.0 {
                 segment_rules(frame, f, &p.gripper, &mut s.ranked, &s.segments);
@@ -1044,6 +1054,35 @@ fn reorder_late(
     let mut head: Vec<Option<Ranked>> = std::mem::take(ranked).into_iter().map(Some).collect();
     ranked.extend(order.into_iter().filter_map(|i| head[i].take()));
     ranked.extend(rest);
+}
+
+/// [`FittedScreen::long_axis_late`]: every passing candidate that closes within 45° of the
+/// major axis of a segment at least `min_elongation` times longer than wide moves behind the
+/// other passing candidates on its segment with footprints at least as free.
+fn long_axis_late(
+    min_elongation: f64,
+    ranked: &mut Vec<Ranked>,
+    segments: &Segments,
+    moments: &[[f64; 6]],
+) {
+    let label = |r: &Ranked| segments.label_at(rounded(r.cand.center));
+    passing_late_within(
+        ranked,
+        usize::MAX,
+        |r| {
+            let Some(m) = moments.get(label(r) as usize).filter(|m| m[0] >= 1.0) else {
+                return false;
+            };
+            let (mu20, mu02, mu11) = central_moments(m);
+            let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
+            let major = 0.5 * (mu20 + mu02) + half_diff;
+            let minor = 0.5 * (mu20 + mu02) - half_diff;
+            // Elongation² against the threshold², without a division by a zero width.
+            let long = major >= min_elongation * min_elongation * minor.max(0.0) && major > 0.0;
+            long && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
+        },
+        label,
+    );
 }
 
 /// The ranking `ranked` (best first) with the top of the pile first

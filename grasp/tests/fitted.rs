@@ -68,8 +68,9 @@ fn six_angles(screen: FittedScreen, k: usize) -> GdiPlanner {
     .unwrap()
 }
 
-/// The default fitted screen without the rules between segments (one segment, sites on
-/// what k-means missed, nothing on top): tests of other rules see them alone.
+/// The default fitted screen without the rules that read segments (one segment, sites on
+/// what k-means missed, nothing on top, long objects across): tests of other rules see them
+/// alone.
 fn alone() -> FittedScreen {
     FittedScreen {
         max_other_segment: 0.0,
@@ -78,11 +79,12 @@ fn alone() -> FittedScreen {
 }
 
 /// The default fitted screen with the one-segment rule but without the uncovered-segment
-/// sites and the nothing-on-top rule.
+/// sites, the nothing-on-top rule and the long-axis rule.
 fn one_segment() -> FittedScreen {
     FittedScreen {
         uncovered_sites_m2: 0.0,
         max_on_top: 0.0,
+        long_axis_late: 0.0,
         ..FittedScreen::default()
     }
 }
@@ -991,5 +993,44 @@ fn a_patch_of_support_in_the_mask_gets_no_uncovered_site() {
     assert!(
         !plan(&planner, &with_hill).iter().any(beside),
         "no site on the hill"
+    );
+}
+
+#[test]
+fn a_long_round_object_is_grasped_across_not_end_to_end() {
+    // A marker: a 2 cm thick, 12 cm long cylinder lying along v. Its round sides meet the
+    // plates at a slant, its flat ends squarely, so the steepness tie-break puts the grasp
+    // closing end to end first; the long-axis rule puts the one closing across it first.
+    let f = lying_cylinder(0.01, 90, 150);
+    let planner = |long_axis_late: f64| {
+        six_angles(
+            FittedScreen {
+                long_axis_late,
+                ..FittedScreen::default()
+            },
+            1,
+        )
+    };
+    let along = |g: &GraspCandidate| g.angle_rad.sin().abs() > 0.8;
+    let off = plan(&planner(0.0), &f);
+    assert!(along(&off[0]), "end to end first: {:?}", off[0]);
+    let on = plan(&planner(2.5), &f);
+    assert!(!along(&on[0]), "across first: {:?}", on[0]);
+    assert!(
+        on.iter().any(along),
+        "the end-to-end grasp is still a candidate"
+    );
+    // On a square block the rule changes nothing; a NaN elongation is an error.
+    let square = frame(&[(140, 100, 180, 140, 0.03)], &[]);
+    assert_eq!(plan(&planner(0.0), &square), plan(&planner(2.5), &square));
+    assert!(
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                long_axis_late: f64::NAN,
+                ..FittedScreen::default()
+            }),
+            ..GdiParams::default()
+        })
+        .is_err()
     );
 }
