@@ -31,9 +31,11 @@ const CLUSTER_INDEX: usize = 1 << 39;
 /// candidates: they win on their scores, or when a rule puts the others late).
 const UNCOVERED_INDEX: usize = CLUSTER_INDEX + (1 << 38);
 /// Uncovered segments (`uncovered_sites_m2`) whose edge to the off-mask pixels around them is
-/// flush with them on more than this share get no site: on the shared real frames the patches
-/// of table the object mask holds run on flush along 80–100 % of their edge, objects along
-/// 0–15 % (an object lying on another has no such edge at all).
+/// flush with them on more than this share get no site: on the shared real frames the two
+/// segments off the objects that the object masks can check ran on flush along 89 and 100 %
+/// of their edge, most of the tilted M2T2 frame's along 54–100 %, and 18 of the 19 on objects
+/// along 0–15 % (docs/EXPERIMENTS.md, session 15); an object lying on another has no such edge
+/// at all.
 const MAX_UNCOVERED_FLUSH: f64 = 0.5;
 /// Step between the fingertip depths tried on rounded sides (m).
 const DEEPEN_STEP_M: f64 = 0.005;
@@ -1073,12 +1075,9 @@ fn long_axis_late(
             let Some(m) = moments.get(label(r) as usize).filter(|m| m[0] >= 1.0) else {
                 return false;
             };
-            let (mu20, mu02, mu11) = central_moments(m);
-            let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
-            let major = 0.5 * (mu20 + mu02) + half_diff;
-            let minor = 0.5 * (mu20 + mu02) - half_diff;
+            let (major, minor) = principal_variances(m);
             // Elongation² against the threshold², without a division by a zero width.
-            let long = major >= min_elongation * min_elongation * minor.max(0.0) && major > 0.0;
+            let long = major >= min_elongation * min_elongation * minor && major > 0.0;
             long && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
         },
         label,
@@ -1193,6 +1192,15 @@ fn major_axis(m: &[f64; 6]) -> f64 {
     0.5 * (2.0 * mu11).atan2(mu20 - mu02)
 }
 
+/// The variances along the major and the minor axis (the eigenvalues of the covariance, the
+/// minor one clamped at 0) of the pixels with moments `m`.
+fn principal_variances(m: &[f64; 6]) -> (f64, f64) {
+    let (mu20, mu02, mu11) = central_moments(m);
+    let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
+    let mean = 0.5 * (mu20 + mu02);
+    (mean + half_diff, (mean - half_diff).max(0.0))
+}
+
 /// The central second moments (μ20, μ02, μ11) of the pixels with moments `m`.
 fn central_moments(m: &[f64; 6]) -> (f64, f64, f64) {
     let [cnt, su, sv, suu, svv, suv] = *m;
@@ -1256,9 +1264,7 @@ fn segment_site(
         return None;
     }
     let z = centre_depth(frame.depth(), iu, iv, 1)?;
-    let (mu20, mu02, mu11) = central_moments(m);
-    let half_diff = (0.25 * (mu20 - mu02).powi(2) + mu11 * mu11).sqrt();
-    let minor_var = (0.5 * (mu20 + mu02) - half_diff).max(0.0);
+    let (_, minor_var) = principal_variances(m);
     let width_m = 12f64.sqrt() * minor_var.sqrt() * z as f64 / frame.intrinsics().mean_focal();
     if width_m > max_opening_m {
         return None;
