@@ -1,7 +1,11 @@
 //! The full decision (`Picker::decide_traced`: clutter map, support fit, object mask, k, GDI grasp
 //! planning, local clutter, push planning when chosen) on every 640×480 frame of
 //! `../shared/data/rgbd`, per variant, single thread. File loading is excluded; each iteration gets
-//! a fresh copy of the frame so the support-plane fit is paid every time, as in `dispick plan`.
+//! a fresh copy of the frame so the support-plane fit is paid every time, as in `dispick plan`,
+//! and the workspace is detected as `dispick plan` does by default (`--workspace auto`). On
+//! the tilted frames that matters: without a workspace the top-down view spans every valid
+//! pixel of the frame (818 × 1237 on uois_realsense_4, against 722 × 555 inside the detected
+//! table), and its clutter map costs three times as much.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use dispick::core::RgbdFrame;
@@ -26,6 +30,7 @@ fn full_decision(c: &mut Criterion) {
     for v in Variant::ALL {
         for (name, frame) in &frames {
             let mut picker = Picker::variant(v, 0).unwrap();
+            picker.set_auto_workspace(Some(Default::default()));
             let mut seen: Vec<StageTimings> = Vec::new();
             g.bench_function(format!("{}/{name}", v.name()), |b| {
                 b.iter_batched(
