@@ -346,6 +346,32 @@ pub struct FittedScreen {
     /// better: 95.2 / 95.4 %, the clamp's failures 11 / 5 against 8 / 7.
     #[serde(default = "default_long_axis_late")]
     pub long_axis_late: f64,
+    /// Closing near the middle of an object: a grasp that passes the side tests but whose
+    /// closing line passes farther than this from the centroid of its depth-connected segment
+    /// (`segment_step_m`; metres at the grasp's depth) goes after the other passing grasps on
+    /// the same segment whose closing line passes within it, with finger footprints at least
+    /// as free (GDI; 0 = off). Once the plates hold, gravity turns the object about the
+    /// closing line with that lever arm and a heavy or long object slips out. Grasps the
+    /// long-axis rule puts late (closing along a long object) are neither moved nor followed.
+    /// Off by default: at 0.02 on the development heaps (seeds 101–104, 2000 attempts of
+    /// Grasp-optim-adaptive each) GS 95.17 → 95.34 % pooled, within noise, and the wood
+    /// block's grasps stayed as far off its centre as before: most of them were the only
+    /// candidate on the block, a k-means piece near its end (docs/EXPERIMENTS.md, session 16).
+    #[serde(default)]
+    pub lever_arm_late_m: f64,
+    /// Closing across an object's narrow side: a grasp that passes the side tests goes after
+    /// the passing grasps on the same depth-connected segment that open at least this much
+    /// less (m), with finger footprints at least as free (GDI; 0 = off). The narrow side's
+    /// faces are the long ones, so the plates meet more of the object, and a flat object
+    /// (a sponge, a box lying flat) held across its length pivots about the closing line;
+    /// on a non-convex object (a clamp, scissors) the wide closings are the ones that span a
+    /// gap between two parts. 0.02 by default (session 16): on the development heaps (seeds
+    /// 101–104, 2000 attempts of Grasp-optim-adaptive each) GS 95.17 → 95.58 % pooled,
+    /// higher at every seed (by 0.2–0.5 points), multi-picks 108 → 99, descent collisions
+    /// 79 → 64, the clamp's failures 39 → 19 and the scissors' 28 → 16; 0.03 gave the same
+    /// (95.61 %; docs/EXPERIMENTS.md, session 16).
+    #[serde(default = "default_narrow_first")]
+    pub narrow_first_m: f64,
     /// Nothing resting on the target: a grasp that passes the side tests but where more than
     /// this share of the band around its closing line (the opening by twice `on_top_band_m`)
     /// is another depth-connected segment standing more than `on_top_rise_m` above the
@@ -372,6 +398,10 @@ pub struct FittedScreen {
     /// `Skip` suits a cell whose camera must see a whole object before it is grasped.
     #[serde(default)]
     pub border_cut: BorderCut,
+}
+
+fn default_narrow_first() -> f64 {
+    0.02
 }
 
 fn default_long_axis_late() -> f64 {
@@ -503,6 +533,8 @@ impl Default for FittedScreen {
             centre_on_segment: false,
             max_on_top: default_max_on_top(),
             long_axis_late: default_long_axis_late(),
+            lever_arm_late_m: 0.0,
+            narrow_first_m: default_narrow_first(),
             on_top_rise_m: default_on_top_rise(),
             on_top_band_m: default_on_top_band(),
             border_cut: BorderCut::Keep,
@@ -549,6 +581,24 @@ impl FittedScreen {
                 format!(
                     "must be finite and in [0, 100] (an elongation), got {}",
                     self.long_axis_late
+                ),
+            ));
+        }
+        if !(self.lever_arm_late_m.is_finite() && (0.0..=0.5).contains(&self.lever_arm_late_m)) {
+            return Err(ParamError::new(
+                "screen.lever_arm_late_m",
+                format!(
+                    "must be finite and in [0, 0.5] m, got {}",
+                    self.lever_arm_late_m
+                ),
+            ));
+        }
+        if !(self.narrow_first_m.is_finite() && (0.0..=0.5).contains(&self.narrow_first_m)) {
+            return Err(ParamError::new(
+                "screen.narrow_first_m",
+                format!(
+                    "must be finite and in [0, 0.5] m, got {}",
+                    self.narrow_first_m
                 ),
             ));
         }

@@ -948,6 +948,8 @@ impl GdiPlanner {
                 || f.max_face_skew_m > 0.0
                 || f.max_on_top > 0.0
                 || f.long_axis_late > 0.0
+                || f.lever_arm_late_m > 0.0
+                || f.narrow_first_m > 0.0
                 || f.border_cut == BorderCut::Late;
             // Every segment rule only reorders passing candidates, and only when the best one
             // passes (`segment_rules`); `passing_late` with none passing is a no-op.
@@ -965,6 +967,17 @@ impl GdiPlanner {
                     s.segments.moments_into(&mut s.seg_moments);
                 }
                 long_axis_late(f.long_axis_late, &mut s.ranked, &s.segments, &s.seg_moments);
+                have_moments = true;
+            }
+            if f.narrow_first_m > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
+                narrow_first(f.narrow_first_m, &mut s.ranked, &s.segments);
+            }
+            if f.lever_arm_late_m > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
+                if !have_moments {
+                    s.segments.moments_into(&mut s.seg_moments);
+                }
+                let focal = frame.intrinsics().mean_focal();
+                lever_arm_late(f, focal, &mut s.ranked, &s.segments, &s.seg_moments);
             }
             if f.max_other_segment > 0.0 || f.max_face_skew_m > 0.0 || f.max_on_top > 0.0 {
                 segment_rules(frame, f, &p.gripper, &mut s.ranked, &s.segments);
@@ -1072,16 +1085,90 @@ fn long_axis_late(
         ranked,
         usize::MAX,
         |r| {
-            let Some(m) = moments.get(label(r) as usize).filter(|m| m[0] >= 1.0) else {
-                return false;
-            };
-            let (major, minor) = principal_variances(m);
-            // Elongation² against the threshold², without a division by a zero width.
-            let long = major >= min_elongation * min_elongation * minor && major > 0.0;
-            long && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
+            moments
+                .get(label(r) as usize)
+                .is_some_and(|m| closes_along_long_axis(r, m, min_elongation))
         },
         label,
     );
+}
+
+/// Whether `r` closes within 45° of the major axis of its segment (moments `m`), that
+/// segment being at least `min_elongation` times longer than wide ([`long_axis_late`]).
+fn closes_along_long_axis(r: &Ranked, m: &[f64; 6], min_elongation: f64) -> bool {
+    if min_elongation <= 0.0 || m[0] < 1.0 {
+        return false;
+    }
+    let (major, minor) = principal_variances(m);
+    // Elongation² against the threshold², without a division by a zero width.
+    let long = major >= min_elongation * min_elongation * minor && major > 0.0;
+    long && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
+}
+
+/// The distance (m, at the grasp's depth) from the centroid of the pixels with moments `m`
+/// to `r`'s closing line, the line through its centre along its closing axis.
+fn lever_arm_m(r: &Ranked, m: &[f64; 6], focal: f64) -> f64 {
+    let c = &r.cand;
+    let (du, dv) = (m[1] / m[0] - c.center.u, m[2] / m[0] - c.center.v);
+    let (sn, cs) = c.angle_rad.sin_cos();
+    (cs * dv - sn * du).abs() * c.depth_m / focal
+}
+
+/// [`FittedScreen::lever_arm_late_m`]: every passing candidate whose closing line passes
+/// farther than the threshold from its segment's centroid moves behind the passing
+/// candidates on its segment that pass within it with footprints at least as free; grasps
+/// along a long object's axis (`long_axis_late`) are neither moved nor followed.
+fn lever_arm_late(
+    f: &FittedScreen,
+    focal: f64,
+    ranked: &mut Vec<Ranked>,
+    segments: &Segments,
+    moments: &[[f64; 6]],
+) {
+    let n_ok = ranked.iter().take_while(|r| r.passes).count();
+    let label: Vec<u32> = ranked[..n_ok]
+        .iter()
+        .map(|r| segments.label_at(rounded(r.cand.center)))
+        .collect();
+    let seg = |i: usize| moments.get(label[i] as usize).filter(|m| m[0] >= 1.0);
+    let along: Vec<bool> = (0..n_ok)
+        .map(|i| seg(i).is_some_and(|m| closes_along_long_axis(&ranked[i], m, f.long_axis_late)))
+        .collect();
+    let late: Vec<bool> = (0..n_ok)
+        .map(|i| {
+            !along[i]
+                && seg(i).is_some_and(|m| lever_arm_m(&ranked[i], m, focal) > f.lever_arm_late_m)
+        })
+        .collect();
+    if !late.contains(&true) {
+        return;
+    }
+    let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
+    reorder_late(ranked, &late, |i, j| {
+        label[j] == label[i] && !along[j] && gdi[j] >= gdi[i]
+    });
+}
+
+/// [`FittedScreen::narrow_first_m`]: every passing candidate moves behind the passing
+/// candidates on its segment that open at least `by` less with footprints at least as free.
+fn narrow_first(by: f64, ranked: &mut Vec<Ranked>, segments: &Segments) {
+    let n_ok = ranked.iter().take_while(|r| r.passes).count();
+    let label: Vec<u32> = ranked[..n_ok]
+        .iter()
+        .map(|r| segments.label_at(rounded(r.cand.center)))
+        .collect();
+    let open: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.opening_m).collect();
+    let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
+    let narrower = |i: usize, j: usize| {
+        label[j] == label[i] && label[i] != NONE && open[j] + by <= open[i] && gdi[j] >= gdi[i]
+    };
+    let late: Vec<bool> = (0..n_ok)
+        .map(|i| (0..n_ok).any(|j| narrower(i, j)))
+        .collect();
+    if !late.contains(&true) {
+        return;
+    }
+    reorder_late(ranked, &late, narrower);
 }
 
 /// The ranking `ranked` (best first) with the top of the pile first

@@ -69,8 +69,8 @@ fn six_angles(screen: FittedScreen, k: usize) -> GdiPlanner {
 }
 
 /// The default fitted screen without the rules that read segments (one segment, sites on
-/// what k-means missed, nothing on top, long objects across): tests of other rules see them
-/// alone.
+/// what k-means missed, nothing on top, long objects across, the narrow side first): tests of
+/// other rules see them alone.
 fn alone() -> FittedScreen {
     FittedScreen {
         max_other_segment: 0.0,
@@ -79,12 +79,13 @@ fn alone() -> FittedScreen {
 }
 
 /// The default fitted screen with the one-segment rule but without the uncovered-segment
-/// sites, the nothing-on-top rule and the long-axis rule.
+/// sites, the nothing-on-top rule, the long-axis rule and the narrow-side rule.
 fn one_segment() -> FittedScreen {
     FittedScreen {
         uncovered_sites_m2: 0.0,
         max_on_top: 0.0,
         long_axis_late: 0.0,
+        narrow_first_m: 0.0,
         ..FittedScreen::default()
     }
 }
@@ -707,6 +708,8 @@ fn plates_meet_faces_not_corners() {
         six_angles(
             FittedScreen {
                 max_face_skew_m,
+                // Alone: the narrow-side rule also puts a grasp across a face first.
+                narrow_first_m: 0.0,
                 ..FittedScreen::default()
             },
             1,
@@ -1006,6 +1009,8 @@ fn a_long_round_object_is_grasped_across_not_end_to_end() {
         six_angles(
             FittedScreen {
                 long_axis_late,
+                // Alone: the narrow-side rule also puts the grasp across first.
+                narrow_first_m: 0.0,
                 ..FittedScreen::default()
             },
             1,
@@ -1027,6 +1032,94 @@ fn a_long_round_object_is_grasped_across_not_end_to_end() {
         GdiPlanner::new(GdiParams {
             screen: Screen::Fitted(FittedScreen {
                 long_axis_late: f64::NAN,
+                ..FittedScreen::default()
+            }),
+            ..GdiParams::default()
+        })
+        .is_err()
+    );
+}
+
+#[test]
+fn a_long_block_is_grasped_near_its_middle() {
+    // A wood block lying along u: 21 cm long, 4.6 cm wide, 4 cm tall (table at 0.6 m: 1 px =
+    // 1.83 mm at the top surface). k = 5 puts cluster centres all along it (seed 3: one near
+    // an end ranks first);
+    // every grasp across it passes, and without the rule the ranking's ties decide which.
+    let f = frame(&[(100, 108, 215, 133, 0.04)], &[]);
+    let planner = |lever_arm_late_m: f64| {
+        six_angles(
+            FittedScreen {
+                lever_arm_late_m,
+                ..FittedScreen::default()
+            },
+            6,
+        )
+    };
+    // Distance (px) of the block's middle from the closing line.
+    let lever = |g: &GraspCandidate| {
+        let (sn, cs) = g.angle_rad.sin_cos();
+        (cs * (120.0 - g.center.v) - sn * (157.0 - g.center.u)).abs()
+    };
+    let off = plan(&planner(0.0), &f);
+    assert!(
+        lever(&off[0]) > 15.0,
+        "an end first without the rule: {:?}",
+        off[0]
+    );
+    let on = plan(&planner(0.02), &f);
+    // 2 cm at 0.56 m is 11 px.
+    assert!(lever(&on[0]) < 11.0, "the middle first: {:?}", on[0]);
+    assert_eq!(on.len(), off.len(), "the rule only reorders");
+    // On a square block the rule changes nothing; a negative lever arm is an error.
+    let square = frame(&[(140, 100, 180, 140, 0.03)], &[]);
+    assert_eq!(plan(&planner(0.0), &square), plan(&planner(0.02), &square));
+    assert!(
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                lever_arm_late_m: -0.01,
+                ..FittedScreen::default()
+            }),
+            ..GdiParams::default()
+        })
+        .is_err()
+    );
+}
+
+#[test]
+fn a_flat_object_is_grasped_across_its_narrow_side() {
+    // A flat box: 11 cm along u, 7 cm along v, 2 cm tall (1 px = 1.8 mm at its top). Both closings pass with free footprints; without the rule the first fixed angle
+    // (0°, along u: across the length) wins the tie.
+    let f = frame(&[(130, 101, 190, 139, 0.02)], &[]);
+    let planner = |narrow_first_m: f64| {
+        six_angles(
+            FittedScreen {
+                narrow_first_m,
+                ..FittedScreen::default()
+            },
+            1,
+        )
+    };
+    let along_u = |g: &GraspCandidate| g.angle_rad.cos().abs() > 0.8;
+    let off = plan(&planner(0.0), &f);
+    assert!(along_u(&off[0]), "across the length first: {:?}", off[0]);
+    let on = plan(&planner(0.02), &f);
+    assert!(
+        !along_u(&on[0]),
+        "across the narrow side first: {:?}",
+        on[0]
+    );
+    assert!(
+        on[0].opening_m + 0.02 <= off[0].opening_m,
+        "{:?} {:?}",
+        on[0],
+        off[0]
+    );
+    assert_eq!(on.len(), off.len(), "the rule only reorders");
+    assert!(
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                narrow_first_m: f64::INFINITY,
                 ..FittedScreen::default()
             }),
             ..GdiParams::default()
