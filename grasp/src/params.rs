@@ -361,15 +361,14 @@ pub struct FittedScreen {
     pub lever_arm_late_m: f64,
     /// Closing across an object's narrow side: a grasp that passes the side tests goes after
     /// the passing grasps on the same depth-connected segment that open at least this much
-    /// less (m), with finger footprints at least as free (GDI; 0 = off). The narrow side's
-    /// faces are the long ones, so the plates meet more of the object, and a flat object
-    /// (a sponge, a box lying flat) held across its length pivots about the closing line;
-    /// on a non-convex object (a clamp, scissors) the wide closings are the ones that span a
-    /// gap between two parts. 0.02 by default (session 16): on the development heaps (seeds
-    /// 101–104, 2000 attempts of Grasp-optim-adaptive each) GS 95.17 → 95.58 % pooled,
-    /// higher at every seed (by 0.2–0.5 points), multi-picks 108 → 99, descent collisions
-    /// 79 → 64, the clamp's failures 39 → 19 and the scissors' 28 → 16; 0.03 gave the same
-    /// (95.61 %; docs/EXPERIMENTS.md, session 16).
+    /// less (m), with finger footprints at least as free (GDI; 0 = off). On a non-convex
+    /// object (a clamp, scissors) the wide closings are the ones that span a gap between two
+    /// of its parts — the plates close on air or on one jaw's tip — and a narrow one closes
+    /// on one part. 0.02 by default (session 16): on the development heaps (seeds 101–106,
+    /// 2000 attempts of Grasp-optim-adaptive each) GS 94.82 → 95.24 % pooled, higher at every
+    /// seed (by 0.2–0.5 points), empty closes 198 → 163, multi-picks 168 → 150, the clamp's
+    /// failures 76 → 40 and the scissors' 41 → 22, other kinds unchanged; 0.03 gave the same
+    /// (docs/EXPERIMENTS.md, session 16).
     #[serde(default = "default_narrow_first")]
     pub narrow_first_m: f64,
     /// Nothing resting on the target: a grasp that passes the side tests but where more than
