@@ -125,6 +125,9 @@ struct Ranked {
     /// Whether a face under a plate is farther from parallel to it than the screen's
     /// `max_face_skew_m`.
     skewed: bool,
+    /// How far from parallel to the plates the faces they meet are (m; 0 when not measured:
+    /// [`RectScore::face_skew_m`]).
+    face_skew_m: f64,
 }
 
 /// The domain-independent GDI grasp planner (Pharswan et al. 2019, as improved in the paper's
@@ -364,7 +367,7 @@ impl GdiPlanner {
                 principal: (frame.intrinsics().cx, frame.intrinsics().cy),
                 z_c,
                 perp_search_px: px(f.centre_search_m).round().clamp(0.0, 4096.0) as usize,
-                face_skew: f.max_face_skew_m > 0.0,
+                face_skew: f.max_face_skew_m > 0.0 || f.narrow_first_m > 0.0,
                 split_valley_m: if f.max_split_frac < 1.0 {
                     f.max_valley_m
                 } else {
@@ -923,6 +926,7 @@ impl GdiPlanner {
                                 && r.valley_m <= max_valley
                                 && (max_split >= 1.0 || r.split_frac <= max_split),
                             skewed: r.face_skew_m > max_skew,
+                            face_skew_m: r.face_skew_m,
                             grip: r.wall_slope.min(min_wall_slope),
                         });
                     }
@@ -1149,8 +1153,15 @@ fn lever_arm_late(
     });
 }
 
+/// How far from parallel to the plates (m, [`RectScore::face_skew_m`]) the faces of a
+/// narrower grasp may be for [`narrow_first`] to prefer it: beyond this the grasp is narrow
+/// because it cuts across a corner (the end of a lying can or box), not because the object is
+/// narrow there. 1 cm over a 2 cm plate is a face 27° off the plate.
+const NARROW_MAX_SKEW_M: f64 = 0.01;
+
 /// [`FittedScreen::narrow_first_m`]: every passing candidate moves behind the passing
-/// candidates on its segment that open at least `by` less with footprints at least as free.
+/// candidates on its segment that open at least `by` less with footprints at least as free
+/// and plates that meet the faces squarely (`NARROW_MAX_SKEW_M`).
 fn narrow_first(by: f64, ranked: &mut Vec<Ranked>, segments: &Segments) {
     let n_ok = ranked.iter().take_while(|r| r.passes).count();
     let label: Vec<u32> = ranked[..n_ok]
@@ -1159,8 +1170,16 @@ fn narrow_first(by: f64, ranked: &mut Vec<Ranked>, segments: &Segments) {
         .collect();
     let open: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.opening_m).collect();
     let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
+    let square: Vec<bool> = ranked[..n_ok]
+        .iter()
+        .map(|r| r.face_skew_m <= NARROW_MAX_SKEW_M)
+        .collect();
     let narrower = |i: usize, j: usize| {
-        label[j] == label[i] && label[i] != NONE && open[j] + by <= open[i] && gdi[j] >= gdi[i]
+        label[j] == label[i]
+            && label[i] != NONE
+            && square[j]
+            && open[j] + by <= open[i]
+            && gdi[j] >= gdi[i]
     };
     let late: Vec<bool> = (0..n_ok)
         .map(|i| (0..n_ok).any(|j| narrower(i, j)))
@@ -1589,6 +1608,7 @@ mod tests {
                 passes,
                 grip: 0.0,
                 skewed: false,
+                face_skew_m: 0.0,
             })
             .collect::<Vec<_>>()
         };
