@@ -194,3 +194,32 @@ fn factories_errors_and_resumption() {
     assert_eq!(load(), before);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Singles heap `heap` at base seed 0 (the `singles` experiment's), cleared by `variant`.
+fn singles_heap(variant: Variant, heap: u64) -> Vec<TrialRecord> {
+    let setup = HeapSetup {
+        protocol: dispick_eval::Protocol::Singles,
+        ..HeapSetup::default()
+    };
+    let labels = HeapLabels {
+        experiment: "singles".into(),
+        config: variant.name().into(),
+        base_seed: 0,
+        heap,
+    };
+    let mut p = Picker::variant(variant, dispick_sim::heap_seed(0, heap)).unwrap();
+    run_heap(&mut p, &setup, &labels, |_| {}).unwrap()
+}
+
+#[test]
+fn a_lying_can_is_grasped_across_its_body_not_across_an_end_corner() {
+    // Singles heap 0 is a master chef can lying on its side. With k fixed (Grasp-optim) it is
+    // split into pieces, and a grasp across one end's corner opens 2.6 cm less than one across
+    // the can: the narrow-side rule once ranked it first, and the plates closed on air
+    // 6 cm from the can's centre of mass. Plates that meet faces squarely come first now.
+    let r = singles_heap(Variant::GraspOptim, 0);
+    let g = r.iter().find(|r| r.is_grasp()).expect("a grasp");
+    assert_eq!(g.target.as_deref(), Some("master_chef_can"));
+    let across = g.com_offset_m.expect("logged")[0].abs();
+    assert!(g.success && across < 0.03, "{:?} {across}", g.cause);
+}
