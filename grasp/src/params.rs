@@ -361,13 +361,18 @@ pub struct FittedScreen {
     pub lever_arm_late_m: f64,
     /// Closing across an object's narrow side: a grasp that passes the side tests goes after
     /// the passing grasps on the same depth-connected segment that open at least this much
-    /// less (m), with finger footprints at least as free (GDI; 0 = off). On a non-convex
+    /// less (m), with finger footprints at least as free (GDI) and plates that meet the
+    /// faces squarely (within 1 cm of parallel over the plate: a grasp across the corner
+    /// of a lying can's or box's end is narrow too, and the object turns out of it; 0 = off).
+    /// On a non-convex
     /// object (a clamp, scissors) the wide closings are the ones that span a gap between two
     /// of its parts — the plates close on air or on one jaw's tip — and a narrow one closes
-    /// on one part. 0.02 by default (session 16): on the development heaps (seeds 101–106,
-    /// 2000 attempts of Grasp-optim-adaptive each) GS 94.82 → 95.24 % pooled, higher at every
-    /// seed (by 0.2–0.5 points), empty closes 198 → 163, multi-picks 168 → 150, the clamp's
-    /// failures 76 → 40 and the scissors' 41 → 22, other kinds unchanged; 0.03 gave the same
+    /// on one part. 0.02 by default (session 16): on the development heaps (seeds 101–104,
+    /// 2000 attempts of Grasp-optim-adaptive each) GS 95.17 → 95.70 % pooled, higher at
+    /// every seed (by 0.4–0.6 points), empty closes 124 → 104, descent collisions 79 → 65,
+    /// the clamp's failures 39 → 21 and the scissors' 28 → 20, other kinds within a few;
+    /// without the squareness test (seeds 101–106) 94.82 → 95.24 %, and isolated objects
+    /// with k fixed (Grasp-optim) fell from 99.0 to 97.7 % on end-corner grasps
     /// (docs/EXPERIMENTS.md, session 16).
     #[serde(default = "default_narrow_first")]
     pub narrow_first_m: f64,
