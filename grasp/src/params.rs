@@ -571,6 +571,8 @@ impl FittedScreen {
             ("screen.on_top_rise_m", self.on_top_rise_m),
             ("screen.on_top_band_m", self.on_top_band_m),
             ("screen.uncovered_sites_m2", self.uncovered_sites_m2),
+            ("screen.lever_arm_late_m", self.lever_arm_late_m),
+            ("screen.narrow_first_m", self.narrow_first_m),
         ] {
             if !(v.is_finite() && (0.0..=0.5).contains(&v)) {
                 return Err(ParamError::new(
@@ -585,24 +587,6 @@ impl FittedScreen {
                 format!(
                     "must be finite and in [0, 100] (an elongation), got {}",
                     self.long_axis_late
-                ),
-            ));
-        }
-        if !(self.lever_arm_late_m.is_finite() && (0.0..=0.5).contains(&self.lever_arm_late_m)) {
-            return Err(ParamError::new(
-                "screen.lever_arm_late_m",
-                format!(
-                    "must be finite and in [0, 0.5] m, got {}",
-                    self.lever_arm_late_m
-                ),
-            ));
-        }
-        if !(self.narrow_first_m.is_finite() && (0.0..=0.5).contains(&self.narrow_first_m)) {
-            return Err(ParamError::new(
-                "screen.narrow_first_m",
-                format!(
-                    "must be finite and in [0, 0.5] m, got {}",
-                    self.narrow_first_m
                 ),
             ));
         }
