@@ -1129,11 +1129,8 @@ fn lever_arm_late(
     segments: &Segments,
     moments: &[[f64; 6]],
 ) {
-    let n_ok = ranked.iter().take_while(|r| r.passes).count();
-    let label: Vec<u32> = ranked[..n_ok]
-        .iter()
-        .map(|r| segments.label_at(rounded(r.cand.center)))
-        .collect();
+    let label = passing_labels(ranked, segments);
+    let n_ok = label.len();
     let seg = |i: usize| moments.get(label[i] as usize).filter(|m| m[0] >= 1.0);
     let along: Vec<bool> = (0..n_ok)
         .map(|i| seg(i).is_some_and(|m| closes_along_long_axis(&ranked[i], m, f.long_axis_late)))
@@ -1153,6 +1150,16 @@ fn lever_arm_late(
     });
 }
 
+/// The segment under the centre of each of the leading passing candidates of `ranked` (one
+/// label per passing candidate, in rank order).
+fn passing_labels(ranked: &[Ranked], segments: &Segments) -> Vec<u32> {
+    ranked
+        .iter()
+        .take_while(|r| r.passes)
+        .map(|r| segments.label_at(rounded(r.cand.center)))
+        .collect()
+}
+
 /// How far from parallel to the plates (m, [`RectScore::face_skew_m`]) the faces of a
 /// narrower grasp may be for [`narrow_first`] to prefer it: beyond this the grasp is narrow
 /// because it cuts across a corner (the end of a lying can or box), not because the object is
@@ -1163,11 +1170,8 @@ const NARROW_MAX_SKEW_M: f64 = 0.01;
 /// candidates on its segment that open at least `by` less with footprints at least as free
 /// and plates that meet the faces squarely (`NARROW_MAX_SKEW_M`).
 fn narrow_first(by: f64, ranked: &mut Vec<Ranked>, segments: &Segments) {
-    let n_ok = ranked.iter().take_while(|r| r.passes).count();
-    let label: Vec<u32> = ranked[..n_ok]
-        .iter()
-        .map(|r| segments.label_at(rounded(r.cand.center)))
-        .collect();
+    let label = passing_labels(ranked, segments);
+    let n_ok = label.len();
     let open: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.opening_m).collect();
     let gdi: Vec<f64> = ranked[..n_ok].iter().map(|r| r.cand.gdi).collect();
     let square: Vec<bool> = ranked[..n_ok]

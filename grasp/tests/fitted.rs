@@ -99,6 +99,15 @@ fn fitted_k3() -> GdiPlanner {
     .unwrap()
 }
 
+/// Whether the planner refuses the fitted screen `s` (a parameter out of range).
+fn rejected(s: FittedScreen) -> bool {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(s),
+        ..GdiParams::default()
+    })
+    .is_err()
+}
+
 fn plan(p: &GdiPlanner, f: &RgbdFrame) -> Vec<GraspCandidate> {
     p.plan(f, &PlanContext { k: 1, seed: 3 }).unwrap()
 }
@@ -206,11 +215,7 @@ fn bad_fitted_parameters_are_rejected() {
             ..Default::default()
         },
     ] {
-        let p = GdiParams {
-            screen: Screen::Fitted(s),
-            ..GdiParams::default()
-        };
-        assert!(GdiPlanner::new(p).is_err(), "{s:?}");
+        assert!(rejected(s), "{s:?}");
     }
 }
 
@@ -351,16 +356,10 @@ fn a_gap_bridged_by_one_touching_spot_splits_the_run() {
     assert!(!on_pair(&on[0]), "{:?}", on[0].center);
     assert!(on.iter().any(on_pair), "ranked last, not dropped");
     for bad in [-0.1, 1.5, f64::NAN] {
-        assert!(
-            GdiPlanner::new(GdiParams {
-                screen: Screen::Fitted(FittedScreen {
-                    max_split_frac: bad,
-                    ..FittedScreen::default()
-                }),
-                ..GdiParams::default()
-            })
-            .is_err()
-        );
+        assert!(rejected(FittedScreen {
+            max_split_frac: bad,
+            ..FittedScreen::default()
+        }));
     }
 }
 
@@ -398,16 +397,10 @@ fn without_a_free_coarse_placement_a_finer_search_finds_one() {
     // Between two posts: 15° off a multiple of 30°.
     let a = fine[0].angle_rad.to_degrees().rem_euclid(30.0);
     assert!((a - 15.0).abs() < 1e-6, "{a}");
-    assert!(
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                refine_angles: 10_000,
-                ..FittedScreen::default()
-            }),
-            ..GdiParams::default()
-        })
-        .is_err()
-    );
+    assert!(rejected(FittedScreen {
+        refine_angles: 10_000,
+        ..FittedScreen::default()
+    }));
 }
 
 /// A cylinder of radius `r` (m) lying on the table along v, its axis at u = 160, from v0 to v1.
@@ -1028,16 +1021,10 @@ fn a_long_round_object_is_grasped_across_not_end_to_end() {
     // On a square block the rule changes nothing; a NaN elongation is an error.
     let square = frame(&[(140, 100, 180, 140, 0.03)], &[]);
     assert_eq!(plan(&planner(0.0), &square), plan(&planner(2.5), &square));
-    assert!(
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                long_axis_late: f64::NAN,
-                ..FittedScreen::default()
-            }),
-            ..GdiParams::default()
-        })
-        .is_err()
-    );
+    assert!(rejected(FittedScreen {
+        long_axis_late: f64::NAN,
+        ..FittedScreen::default()
+    }));
 }
 
 #[test]
@@ -1074,16 +1061,10 @@ fn a_long_block_is_grasped_near_its_middle() {
     // On a square block the rule changes nothing; a negative lever arm is an error.
     let square = frame(&[(140, 100, 180, 140, 0.03)], &[]);
     assert_eq!(plan(&planner(0.0), &square), plan(&planner(0.02), &square));
-    assert!(
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                lever_arm_late_m: -0.01,
-                ..FittedScreen::default()
-            }),
-            ..GdiParams::default()
-        })
-        .is_err()
-    );
+    assert!(rejected(FittedScreen {
+        lever_arm_late_m: -0.01,
+        ..FittedScreen::default()
+    }));
 }
 
 #[test]
@@ -1116,14 +1097,8 @@ fn a_flat_object_is_grasped_across_its_narrow_side() {
         off[0]
     );
     assert_eq!(on.len(), off.len(), "the rule only reorders");
-    assert!(
-        GdiPlanner::new(GdiParams {
-            screen: Screen::Fitted(FittedScreen {
-                narrow_first_m: f64::INFINITY,
-                ..FittedScreen::default()
-            }),
-            ..GdiParams::default()
-        })
-        .is_err()
-    );
+    assert!(rejected(FittedScreen {
+        narrow_first_m: f64::INFINITY,
+        ..FittedScreen::default()
+    }));
 }
