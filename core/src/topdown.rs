@@ -202,6 +202,17 @@ impl TopDownView {
     /// plane the camera is not in front of), [`Error::EmptyScene`] when fewer than three valid
     /// points are in the band, or when the view would be smaller than 49 pixels a side.
     pub fn render(frame: &RgbdFrame, plane: &Plane, params: &TopDownParams) -> Result<Self> {
+        Self::render_in_blocks(frame, plane, params, worker_count())
+    }
+
+    /// [`TopDownView::render`] with its raster and median passes in `blocks` blocks of rows
+    /// (the same view for any count).
+    fn render_in_blocks(
+        frame: &RgbdFrame,
+        plane: &Plane,
+        params: &TopDownParams,
+        blocks: usize,
+    ) -> Result<Self> {
         params.validate()?;
         let n = plane.normal;
         if !(n.iter().all(|v| v.is_finite())
@@ -339,65 +350,35 @@ impl TopDownView {
         for y in &mut vy {
             *y = (kv.fy * f64::from(*y) + kv.cy) as f32;
         }
-        let mut r = Raster {
-            size: (vwu, vhu),
-            depth,
-            rgb: frame.rgb().as_raw(),
-            ws: &ws,
-            vx: &vx,
-            vy: &vy,
-            vz: &vz,
-            jump: (params.max_jump_m, params.max_jump_rel),
-            zbuf: vec![f32::NAN; vwu * vhu],
-            col: vec![[0u8; 3]; vwu * vhu],
-            inws: vec![false; vwu * vhu],
-            frags: Vec::new(),
-        };
         // Pass 0: nearest surface (z-buffer, colour, workspace), recording every covered pixel
-        // (fragment); pass 1 (over the fragments): mean of the samples within
-        // `surface_band_m` of it.
-        // Per pair of rows: which triangles hold a pixel centre in their box (a loop the
-        // compiler vectorises), their list, then those triangles.
-        let mut keep = vec![0u8; 2 * w];
-        let mut list = vec![0u32; 2 * w];
-        let (last_x, last_y) = ((vwu - 1) as f32, (vhu - 1) as f32);
-        for v in 0..h.saturating_sub(1) {
-            let (xt, xb) = (&vx[v * w..(v + 1) * w], &vx[(v + 1) * w..(v + 2) * w]);
-            let (yt, yb) = (&vy[v * w..(v + 1) * w], &vy[(v + 1) * w..(v + 2) * w]);
-            for (u, k) in keep[..2 * (w - 1)].chunks_exact_mut(2).enumerate() {
-                k[0] = u8::from(
-                    has_centre(xt[u], xt[u + 1], xb[u], last_x)
-                        & has_centre(yt[u], yt[u + 1], yb[u], last_y),
-                );
-                k[1] = u8::from(
-                    has_centre(xt[u + 1], xb[u + 1], xb[u], last_x)
-                        & has_centre(yt[u + 1], yb[u + 1], yb[u], last_y),
-                );
-            }
-            let mut n = 0;
-            for (j, &k) in keep[..2 * (w - 1)].iter().enumerate() {
-                list[n] = j as u32;
-                n += usize::from(k);
-            }
-            for &j in &list[..n] {
-                // Triangle (u, u + 1, u + w) of the block at u for even j, else
-                // (u + 1, u + w + 1, u + w).
-                let (i, odd) = (v * w + j as usize / 2, j as usize % 2);
-                r.triangle([i + odd, i + 1 + odd * w, i + w]);
-            }
-        }
-        drop((keep, list));
-        let Raster {
-            mut zbuf,
-            col,
-            inws,
-            frags,
-            ..
-        } = r;
+        // (fragment), in blocks of real rows (side by side with the `parallel` feature; the
+        // blocks' buffers merged as if drawn one after the other); pass 1 (over the fragments,
+        // in drawing order): mean of the samples within `surface_band_m` of it.
+        let row_blocks = row_pair_blocks(&vx, w, h, blocks);
+        let draw = |rows: std::ops::Range<usize>| {
+            let mut r = Raster {
+                size: (vwu, vhu),
+                depth,
+                rgb: frame.rgb().as_raw(),
+                ws: &ws,
+                vx: &vx,
+                vy: &vy,
+                vz: &vz,
+                jump: (params.max_jump_m, params.max_jump_rel),
+                zbuf: vec![f32::NAN; vwu * vhu],
+                col: vec![[0u8; 3]; vwu * vhu],
+                inws: vec![false; vwu * vhu],
+                frags: Vec::new(),
+            };
+            r.row_pairs(rows, w);
+            r.into_drawn()
+        };
+        let parts = map_blocks(row_blocks, draw);
+        let (mut zbuf, col, inws, frags) = merge_drawn(parts);
         drop((vx, vy, vz));
         let mut sum = vec![0f64; vwu * vhu];
         let mut cnt = vec![0u32; vwu * vhu];
-        for &(i, z) in &frags {
+        for &(i, z) in frags.iter().flatten() {
             let (i, z) = (i as usize, f64::from(z));
             if z <= f64::from(zbuf[i]) + params.surface_band_m {
                 sum[i] += z;
@@ -417,7 +398,7 @@ impl TopDownView {
                 "nothing was drawn in the top-down view".into(),
             ));
         }
-        let mut zbuf = masked_median(&zbuf, vwu, vhu, params.median_radius as usize);
+        let mut zbuf = masked_median(&zbuf, vwu, vhu, params.median_radius as usize, blocks);
         let px_area = (distance / f).powi(2);
         flatten_specks(&mut zbuf, (vwu, vhu), distance as f32, params, px_area);
         let dimg = DepthImage::from_metres(vw, vh, zbuf)?;
@@ -682,27 +663,84 @@ fn flatten_specks(
 /// ([`median25_rows`] for those of 25 valid values, [`median25_holes`] for the others), with
 /// the same values: the median is an element of the window, and without NaN and ±0 `<`
 /// orders like [`f32::total_cmp`]. The rest sorts its valid values.
-fn masked_median(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+fn masked_median(z: &[f32], w: usize, h: usize, r: usize, blocks: usize) -> Vec<f32> {
     if r == 0 {
         return z.to_vec();
     }
     let mut out = z.to_vec();
     // The pixels done by a network.
     let mut done = vec![false; w * h];
-    if r == 2 {
-        median25_rows(z, w, h, &mut out, &mut done);
-        median25_holes(z, w, h, &mut out, &mut done);
-    }
-    sorted_medians(z, (w, h), r, &mut out, &done);
+    // Output rows are independent: blocks of rows side by side with the `parallel` feature.
+    for_row_blocks((w, h), blocks, &mut out, &mut done, |rows, out, done| {
+        if r == 2 {
+            median25_rows(z, (w, h), rows.clone(), out, done);
+            median25_holes(z, (w, h), rows.clone(), out, done);
+        }
+        sorted_medians(z, (w, h), r, rows, out, done);
+    });
     out
 }
 
-/// [`masked_median`] by sorting each window's valid values, at the valid pixels not `done`.
-fn sorted_medians(z: &[f32], (w, h): (usize, usize), r: usize, out: &mut [f32], done: &[bool]) {
+/// Calls `f(rows, out_rows, done_rows)` on up to `blocks` blocks of whole rows of the
+/// `w`×`h` images `out` and `done` (each block's slices start at row `rows.start`), side by
+/// side with the `parallel` feature.
+fn for_row_blocks(
+    (w, h): (usize, usize),
+    blocks: usize,
+    out: &mut [f32],
+    done: &mut [bool],
+    f: impl Fn(std::ops::Range<usize>, &mut [f32], &mut [bool]) + Sync,
+) {
+    let rows_per = h.div_ceil(blocks.clamp(1, h.max(1))).max(1);
+    let n = (rows_per * w).max(1);
+    let block = |(b, (o, d)): (usize, (&mut [f32], &mut [bool]))| {
+        let y0 = b * rows_per;
+        f(y0..(y0 + rows_per).min(h), o, d)
+    };
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        if rows_per < h {
+            out.par_chunks_mut(n)
+                .zip(done.par_chunks_mut(n))
+                .enumerate()
+                .for_each(block);
+            return;
+        }
+    }
+    out.chunks_mut(n)
+        .zip(done.chunks_mut(n))
+        .enumerate()
+        .for_each(block);
+}
+
+/// Threads to split the render's passes over: rayon's with the `parallel` feature, else 1.
+fn worker_count() -> usize {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::current_num_threads().clamp(1, 8)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        1
+    }
+}
+
+/// [`masked_median`] by sorting each window's valid values, at the valid pixels not `done`
+/// of rows `rows` (`out` and `done` hold those rows).
+fn sorted_medians(
+    z: &[f32],
+    (w, h): (usize, usize),
+    r: usize,
+    rows: std::ops::Range<usize>,
+    out: &mut [f32],
+    done: &[bool],
+) {
+    let o = rows.start * w;
     let mut vals = Vec::with_capacity((2 * r + 1) * (2 * r + 1));
-    for y in 0..h {
+    for y in rows {
         for x in 0..w {
-            if done[y * w + x] || z[y * w + x].is_nan() {
+            if done[y * w + x - o] || z[y * w + x].is_nan() {
                 continue;
             }
             vals.clear();
@@ -715,7 +753,7 @@ fn sorted_medians(z: &[f32], (w, h): (usize, usize), r: usize, out: &mut [f32], 
                 }
             }
             if let Some(m) = crate::depth::median_in_place(&mut vals) {
-                out[y * w + x] = m;
+                out[y * w + x - o] = m;
             }
         }
     }
@@ -855,17 +893,25 @@ median25_network!(
 /// The 5×5 medians of [`masked_median`] whose windows hold 25 valid non-zero values, written
 /// to `out` and flagged in `done`: per row, the 5 values of every column are sorted once
 /// ([`SORT5`], shared by the 5 windows holding the column), then [`MEDIAN25`] runs on
-/// [`MEDIAN_LANES`] adjacent windows at once.
-fn median25_rows(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bool]) {
+/// [`MEDIAN_LANES`] adjacent windows at once. Rows `rows` only (`out` and `done` hold those
+/// rows).
+fn median25_rows(
+    z: &[f32],
+    (w, h): (usize, usize),
+    rows: std::ops::Range<usize>,
+    out: &mut [f32],
+    done: &mut [bool],
+) {
     const L: usize = MEDIAN_LANES;
     if w < L + 4 || h < 5 {
         return;
     }
+    let o = rows.start * w;
     let ok = |v: f32| !v.is_nan() && v != 0.0;
     // Sorted columns of the current rows, and which columns hold 5 valid values.
     let mut cols = vec![0f32; 5 * w];
     let mut col_ok = vec![false; w];
-    for y in 2..h - 2 {
+    for y in rows.start.max(2)..rows.end.min(h - 2) {
         let rows: [&[f32]; 5] = std::array::from_fn(|k| &z[(y + k - 2) * w..(y + k - 1) * w]);
         let mut x = 0;
         while x < w {
@@ -898,8 +944,8 @@ fn median25_rows(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [boo
                 });
                 median25(&mut v);
                 for k in (0..L).filter(|&k| lane_ok[k]) {
-                    out[y * w + g + k] = v[12][k];
-                    done[y * w + g + k] = true;
+                    out[y * w + g + k - o] = v[12][k];
+                    done[y * w + g + k - o] = true;
                 }
             }
             x0 += L;
@@ -912,8 +958,16 @@ fn median25_rows(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [boo
 /// the `n` valid values of a window are padded with `12 − (n − 1) / 2` copies of −∞ and
 /// +∞ for the rest, so that element 12 of the 25 is element `(n − 1) / 2` of the valid ones;
 /// [`MEDIAN_LANES`] windows at once, each column sorted with [`SORT5`], then [`MEDIAN25`].
-fn median25_holes(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bool]) {
+/// Rows `rows` only (`out` and `done` hold those rows).
+fn median25_holes(
+    z: &[f32],
+    (w, h): (usize, usize),
+    rows: std::ops::Range<usize>,
+    out: &mut [f32],
+    done: &mut [bool],
+) {
     const L: usize = MEDIAN_LANES;
+    let o = rows.start * w;
     let mut v = [[0f32; L]; 25];
     let mut batch = [0usize; L];
     let mut n_batch = 0;
@@ -925,12 +979,12 @@ fn median25_holes(z: &[f32], w: usize, h: usize, out: &mut [f32], done: &mut [bo
         }
         median25(v);
         for (k, &i) in batch.iter().enumerate() {
-            out[i] = v[12][k];
-            done[i] = true;
+            out[i - o] = v[12][k];
+            done[i - o] = true;
         }
     };
-    for i in 0..w * h {
-        if done[i] || z[i].is_nan() {
+    for i in rows.start * w..rows.end * w {
+        if done[i - o] || z[i].is_nan() {
             continue;
         }
         let (x, y) = (i % w, i / w);
@@ -1026,7 +1080,123 @@ struct Raster<'a> {
     frags: Vec<(u32, f32)>,
 }
 
+/// What a [`Raster`] drew: z-buffer, colour, workspace flag per view pixel, and its fragments
+/// in drawing order.
+type Drawn = (Vec<f32>, Vec<[u8; 3]>, Vec<bool>, Vec<(u32, f32)>);
+
+/// [`Drawn`] of several blocks merged: the fragments kept per block, in block order.
+type Merged = (Vec<f32>, Vec<[u8; 3]>, Vec<bool>, Vec<Vec<(u32, f32)>>);
+
+/// Splits the real row pairs `0..h − 1` (pair `v`: rows `v`, `v + 1`) into at most `n`
+/// consecutive blocks holding about as many drawn vertices (`vx` not NaN) each.
+fn row_pair_blocks(vx: &[f32], w: usize, h: usize, n: usize) -> Vec<std::ops::Range<usize>> {
+    let pairs = h.saturating_sub(1);
+    if n <= 1 || pairs < 2 * n {
+        return std::iter::once(0..pairs).collect();
+    }
+    let counts: Vec<usize> = (0..pairs)
+        .map(|v| {
+            vx[v * w..(v + 1) * w]
+                .iter()
+                .filter(|x| !x.is_nan())
+                .count()
+        })
+        .collect();
+    let total: usize = counts.iter().sum();
+    let mut blocks = Vec::with_capacity(n);
+    let (mut start, mut acc) = (0, 0);
+    for (v, &c) in counts.iter().enumerate() {
+        acc += c;
+        if blocks.len() + 1 < n && acc * n >= total * (blocks.len() + 1) {
+            blocks.push(start..v + 1);
+            start = v + 1;
+        }
+    }
+    blocks.push(start..pairs);
+    blocks.retain(|b| !b.is_empty());
+    blocks
+}
+
+/// `f` on every block, in order (side by side with the `parallel` feature).
+fn map_blocks<T: Send>(
+    blocks: Vec<std::ops::Range<usize>>,
+    f: impl Fn(std::ops::Range<usize>) -> T + Sync + Send,
+) -> Vec<T> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        if blocks.len() > 1 {
+            return blocks.into_par_iter().map(f).collect();
+        }
+    }
+    blocks.into_iter().map(f).collect()
+}
+
+/// The blocks' drawings as one drawing of all their triangles in block order: a later block's
+/// nearest surface replaces an earlier one's only when strictly nearer (a tie keeps the first
+/// drawn, as [`Raster::draw`] does); the fragments stay per block, in order.
+fn merge_drawn(parts: Vec<Drawn>) -> Merged {
+    let mut parts = parts.into_iter();
+    let (mut zbuf, mut col, mut inws, first) = parts.next().expect("at least one block");
+    let mut frags = vec![first];
+    for (z, c, ws, f) in parts {
+        for i in 0..zbuf.len() {
+            let (zi, zb) = (z[i], zbuf[i]);
+            if !zi.is_nan() && (zb.is_nan() || zi < zb) {
+                zbuf[i] = zi;
+                col[i] = c[i];
+                inws[i] = ws[i];
+            }
+        }
+        frags.push(f);
+    }
+    (zbuf, col, inws, frags)
+}
+
 impl Raster<'_> {
+    /// Draws the triangles of the real row pairs `rows` (of a `w`-wide frame): per pair of
+    /// rows, which triangles hold a pixel centre in their box (a loop the compiler vectorises),
+    /// their list, then those triangles.
+    fn row_pairs(&mut self, rows: std::ops::Range<usize>, w: usize) {
+        if w < 2 {
+            return;
+        }
+        let mut keep = vec![0u8; 2 * w];
+        let mut list = vec![0u32; 2 * w];
+        let (last_x, last_y) = ((self.size.0 - 1) as f32, (self.size.1 - 1) as f32);
+        let (vx, vy) = (self.vx, self.vy);
+        for v in rows {
+            let (xt, xb) = (&vx[v * w..(v + 1) * w], &vx[(v + 1) * w..(v + 2) * w]);
+            let (yt, yb) = (&vy[v * w..(v + 1) * w], &vy[(v + 1) * w..(v + 2) * w]);
+            for (u, k) in keep[..2 * (w - 1)].chunks_exact_mut(2).enumerate() {
+                k[0] = u8::from(
+                    has_centre(xt[u], xt[u + 1], xb[u], last_x)
+                        & has_centre(yt[u], yt[u + 1], yb[u], last_y),
+                );
+                k[1] = u8::from(
+                    has_centre(xt[u + 1], xb[u + 1], xb[u], last_x)
+                        & has_centre(yt[u + 1], yb[u + 1], yb[u], last_y),
+                );
+            }
+            let mut n = 0;
+            for (j, &k) in keep[..2 * (w - 1)].iter().enumerate() {
+                list[n] = j as u32;
+                n += usize::from(k);
+            }
+            for &j in &list[..n] {
+                // Triangle (u, u + 1, u + w) of the block at u for even j, else
+                // (u + 1, u + w + 1, u + w).
+                let (i, odd) = (v * w + j as usize / 2, j as usize % 2);
+                self.triangle([i + odd, i + 1 + odd * w, i + w]);
+            }
+        }
+    }
+
+    /// The buffers drawn.
+    fn into_drawn(self) -> Drawn {
+        (self.zbuf, self.col, self.inws, self.frags)
+    }
+
     /// Rasterises the triangle of real pixels `t` (its vertices from `vx`, `vy`, `vz`; not
     /// drawn when one is NaN) into the z-buffer (nearest wins) with its vertex colours and
     /// workspace flag (all three vertices in the workspace), recording its fragments. A pixel
@@ -1325,6 +1495,115 @@ mod tests {
     }
 
     #[test]
+    fn the_view_is_the_same_in_any_number_of_row_blocks() {
+        // Depth noise and holes, so that triangles overlap and tie across block borders.
+        let (frame, plane) = tilted_scene(55.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let depth: Vec<f32> = frame
+            .depth()
+            .data()
+            .iter()
+            .map(|&z| match rng.gen_range(0..40) {
+                0 => f32::NAN,
+                1 => z - 0.02,
+                _ => z + 0.002 * (rng.r#gen::<f32>() - 0.5),
+            })
+            .collect();
+        let (w, h) = (frame.width(), frame.height());
+        let noisy = RgbdFrame::new(
+            frame.rgb().clone(),
+            DepthImage::from_metres(w, h, depth).unwrap(),
+            *frame.intrinsics(),
+        )
+        .unwrap();
+        let p = TopDownParams::default();
+        let one = TopDownView::render_in_blocks(&noisy, &plane, &p, 1).unwrap();
+        let bits = |v: &TopDownView| -> Vec<u32> {
+            v.frame()
+                .depth()
+                .data()
+                .iter()
+                .map(|z| z.to_bits())
+                .collect()
+        };
+        for blocks in [2, 3, 8] {
+            let many = TopDownView::render_in_blocks(&noisy, &plane, &p, blocks).unwrap();
+            assert_eq!(bits(&one), bits(&many), "{blocks} blocks");
+            assert_eq!(one.frame().rgb(), many.frame().rgb(), "{blocks} blocks");
+            assert_eq!(one.frame().workspace(), many.frame().workspace());
+            assert_eq!(one.frame().intrinsics(), many.frame().intrinsics());
+        }
+        // The blocks cover every row pair once, in order, and share the drawn vertices.
+        let vx: Vec<f32> = (0..(w * h) as usize)
+            .map(|i| if i % 7 == 0 { f32::NAN } else { 1.0 })
+            .collect();
+        for n in [1, 2, 3, 5] {
+            let b = row_pair_blocks(&vx, w as usize, h as usize, n);
+            assert!(b.len() <= n && !b.is_empty());
+            assert_eq!(b[0].start, 0);
+            assert_eq!(b.last().unwrap().end, h as usize - 1);
+            assert!(b.windows(2).all(|p| p[0].end == p[1].start));
+        }
+    }
+
+    #[test]
+    fn merged_blocks_are_the_drawing_in_one_go() {
+        // Overlapping triangles with few distinct depths (ties) and distinct vertex colours,
+        // drawn in one raster and in consecutive groups merged.
+        let (vw, vh) = (20usize, 16usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let n = 60;
+        let pts: Vec<[f32; 3]> = (0..3 * n)
+            .map(|_| {
+                [
+                    rng.gen_range(-2.0..22.0f32),
+                    rng.gen_range(-2.0..18.0f32),
+                    3.0 + 0.001 * rng.gen_range(0..3) as f32,
+                ]
+            })
+            .collect();
+        let depth = vec![1.0f32; 3 * n];
+        let rgb: Vec<u8> = (0..9 * n).map(|_| rng.r#gen()).collect();
+        let ws: Vec<bool> = (0..3 * n).map(|_| rng.gen_bool(0.7)).collect();
+        let (vx, vy, vz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
+            pts.iter().map(|p| p[0]).collect(),
+            pts.iter().map(|p| p[1]).collect(),
+            pts.iter().map(|p| p[2]).collect(),
+        );
+        let draw = |tris: std::ops::Range<usize>| {
+            let mut r = Raster {
+                size: (vw, vh),
+                depth: &depth,
+                rgb: &rgb,
+                ws: &ws,
+                vx: &vx,
+                vy: &vy,
+                vz: &vz,
+                jump: (0.01, 0.02),
+                zbuf: vec![f32::NAN; vw * vh],
+                col: vec![[0; 3]; vw * vh],
+                inws: vec![false; vw * vh],
+                frags: Vec::new(),
+            };
+            for t in tris {
+                r.triangle([3 * t, 3 * t + 1, 3 * t + 2]);
+            }
+            r.into_drawn()
+        };
+        let (z1, c1, w1, f1) = draw(0..n);
+        assert!(f1.len() > 300, "{}", f1.len());
+        for cuts in [vec![0, 30, n], vec![0, 10, 25, 50, n], vec![0, 1, n - 1, n]] {
+            let parts = cuts.windows(2).map(|c| draw(c[0]..c[1])).collect();
+            let (z, c, w, f) = merge_drawn(parts);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&z), bits(&z1), "{cuts:?}");
+            assert_eq!(c, c1, "{cuts:?}");
+            assert_eq!(w, w1, "{cuts:?}");
+            assert_eq!(f.concat(), f1, "{cuts:?}");
+        }
+    }
+
+    #[test]
     fn the_view_looks_along_the_normal_and_keeps_heights() {
         let (frame, plane) = tilted_scene(50.0);
         let view = TopDownView::render(&frame, &plane, &TopDownParams::default()).unwrap();
@@ -1489,7 +1768,7 @@ mod tests {
     /// The median filter as it was: sort the valid values of every window.
     fn masked_median_by_sorting(z: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
         let mut out = z.to_vec();
-        sorted_medians(z, (w, h), r, &mut out, &vec![false; w * h]);
+        sorted_medians(z, (w, h), r, 0..h, &mut out, &vec![false; w * h]);
         out
     }
 
@@ -1513,12 +1792,17 @@ mod tests {
                 })
                 .collect();
             for r in [0, 1, 2, 3] {
-                let (a, b) = (
-                    masked_median(&z, w, h, r),
-                    masked_median_by_sorting(&z, w, h, r),
-                );
+                let b = masked_median_by_sorting(&z, w, h, r);
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&a), bits(&b), "{w}x{h}, holes {holes}, r {r}");
+                // In one block of rows and split into blocks (the `parallel` passes).
+                for blocks in [1, 2, 3, 7] {
+                    let a = masked_median(&z, w, h, r, blocks);
+                    assert_eq!(
+                        bits(&a),
+                        bits(&b),
+                        "{w}x{h}, holes {holes}, r {r}, {blocks}"
+                    );
+                }
             }
         }
     }
