@@ -58,8 +58,8 @@ pub use pile::{PileParams, PileReport, generate_pile, heap_seed, pile_kinds, pla
 pub use robot_time::{RobotTimeModel, UrTimeModel};
 pub use scene::{
     BinParams, DEFAULT_ROLLING_RESISTANCE_M, FALLEN_BELOW_M, OBSERVE_REST_ANG_RAD_S,
-    OBSERVE_REST_LIN_M_S, OBSERVE_SETTLE_CAP_S, ObjectId, PhysicsParams, Scene, SceneObject,
-    SceneParams, StaticBox, StaticKind,
+    OBSERVE_REST_LIN_M_S, OBSERVE_RESTART_S, OBSERVE_SETTLE_CAP_S, ObjectId, PhysicsParams, Scene,
+    SceneObject, SceneParams, StaticBox, StaticKind,
 };
 pub use simulation::{SimConfig, Simulation};
 pub use texture::Texture;

@@ -273,6 +273,10 @@ pub const OBSERVE_SETTLE_CAP_S: f64 = 2.0;
 pub const OBSERVE_REST_LIN_M_S: f64 = 0.005;
 /// Angular rest threshold for a camera frame (rad/s).
 pub const OBSERVE_REST_ANG_RAD_S: f64 = 0.05;
+/// After [`OBSERVE_SETTLE_CAP_S`], objects still moving are stopped and the scene gets this
+/// much longer to come to rest (s): what keeps an object moving that long here is the
+/// contact solver, not physics (docs/SIMULATION.md, "Observation settling").
+pub const OBSERVE_RESTART_S: f64 = 0.5;
 
 /// Collider user data tags.
 pub(crate) const TAG_STATIC: u128 = 1 << 64;
@@ -287,6 +291,8 @@ pub struct Scene {
     objects: Vec<SceneObject>,
     next_id: u32,
     time_s: f64,
+    /// Objects stopped by [`Scene::settle_for_observation`] so far.
+    observation_stops: usize,
 }
 
 impl std::fmt::Debug for Scene {
@@ -360,6 +366,7 @@ impl Scene {
             objects: Vec::new(),
             next_id: 0,
             time_s: 0.0,
+            observation_stops: 0,
         };
         let (th, tt) = (scene.params.table_half_m, scene.params.table_thickness_m);
         let colour = scene.params.table_colour;
@@ -464,6 +471,12 @@ impl Scene {
     /// Simulated time since creation (s).
     pub fn time_s(&self) -> f64 {
         self.time_s
+    }
+
+    /// How many objects [`Scene::settle_for_observation`] has stopped since creation (objects
+    /// still moving when the settling cap ran out).
+    pub fn observation_stops(&self) -> usize {
+        self.observation_stops
     }
 
     /// The fixed boxes (table, walls).
@@ -795,13 +808,40 @@ impl Scene {
     /// until every object is slower than [`OBSERVE_REST_LIN_M_S`] and
     /// [`OBSERVE_REST_ANG_RAD_S`], at most [`OBSERVE_SETTLE_CAP_S`]. Without it, an object still
     /// rolling at the end of the previous action's settling (up to 0.02 m/s) is seen in one place
-    /// and grasped in another (docs/SIMULATION.md). Returns the simulated seconds.
+    /// and grasped in another (docs/SIMULATION.md). Objects still moving when the cap runs out
+    /// are stopped (velocities zeroed; counted in [`Scene::observation_stops`]) and the scene
+    /// settles once more, at most [`OBSERVE_RESTART_S`]. Returns the simulated seconds.
     pub fn settle_for_observation(&mut self) -> Result<f64> {
-        self.settle(
+        let mut t = self.settle(
             OBSERVE_SETTLE_CAP_S,
             OBSERVE_REST_LIN_M_S,
             OBSERVE_REST_ANG_RAD_S,
-        )
+        )?;
+        // Still moving after the cap: a limit cycle of the contact solver (a can rolling on
+        // its rim, a ball spinning in a heap, for tens of seconds at constant speed), which
+        // a real object would have left long before. Stopped, then settled once more.
+        let mut stopped = 0;
+        for o in &self.objects {
+            if let Some(b) = self.world.bodies.get_mut(o.body)
+                && b.is_enabled()
+                && !b.is_sleeping()
+                && (f64::from(b.linvel().length()) >= OBSERVE_REST_LIN_M_S
+                    || f64::from(b.angvel().length()) >= OBSERVE_REST_ANG_RAD_S)
+            {
+                b.set_linvel(Default::default(), true);
+                b.set_angvel(Default::default(), true);
+                stopped += 1;
+            }
+        }
+        if stopped > 0 {
+            self.observation_stops += stopped;
+            t += self.settle(
+                OBSERVE_RESTART_S,
+                OBSERVE_REST_LIN_M_S,
+                OBSERVE_REST_ANG_RAD_S,
+            )?;
+        }
+        Ok(t)
     }
 
     /// Steps until every object is slower than `lin_m_s` and `ang_rad_s` (at least 4 steps), at
