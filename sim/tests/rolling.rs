@@ -88,12 +88,12 @@ fn the_frame_shows_a_scene_at_rest_even_past_the_solvers_limit_cycles() {
         let mut sim = heap(index);
         let plain = sim.scene_mut();
         settle_to_cap(plain);
-        if at_rest(&plain) {
+        if at_rest(plain) {
             continue;
         }
         // Ten more seconds: still moving (the cycle, not a slow stop).
         plain.settle(10.0, 1e-9, 1e-9).unwrap();
-        if at_rest(&plain) {
+        if at_rest(plain) {
             continue;
         }
         cycles += 1;
