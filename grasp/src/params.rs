@@ -346,6 +346,18 @@ pub struct FittedScreen {
     /// better: 95.2 / 95.4 %, the clamp's failures 11 / 5 against 8 / 7.
     #[serde(default = "default_long_axis_late")]
     pub long_axis_late: f64,
+    /// Closing square across an elongated object: a grasp that passes the side tests but
+    /// closes more than 20° off the minor axis of its depth-connected segment, when that
+    /// segment is at least this many times longer than wide (as for `long_axis_late`), goes
+    /// after the other passing grasps on the same segment with finger footprints at least as
+    /// free (GDI; 0 = off). A diagonal cut across a lying block or can is wider than the
+    /// object and its plates meet the sides at an angle: the object turns in them and slips
+    /// when lifted. Off by default: at 1.3 on the development heaps (seeds 101 / 102, 2000
+    /// attempts of Grasp-optim-adaptive each) GS 95.8 / 95.6 → 95.5 / 95.7 %, within noise;
+    /// the lying master chef can's slips fell 9 / 10 → 7 / 7, the wood block's stayed 19 / 10
+    /// → 20 / 9 (docs/EXPERIMENTS.md, session 17).
+    #[serde(default)]
+    pub across_axis_late: f64,
     /// Closing near the middle of an object: a grasp that passes the side tests but whose
     /// closing line passes farther than this from the centroid of its depth-connected segment
     /// (`segment_step_m`; metres at the grasp's depth) goes after the other passing grasps on
@@ -537,6 +549,7 @@ impl Default for FittedScreen {
             centre_on_segment: false,
             max_on_top: default_max_on_top(),
             long_axis_late: default_long_axis_late(),
+            across_axis_late: 0.0,
             lever_arm_late_m: 0.0,
             narrow_first_m: default_narrow_first(),
             on_top_rise_m: default_on_top_rise(),
@@ -581,14 +594,16 @@ impl FittedScreen {
                 ));
             }
         }
-        if !(self.long_axis_late.is_finite() && (0.0..=100.0).contains(&self.long_axis_late)) {
-            return Err(ParamError::new(
-                "screen.long_axis_late",
-                format!(
-                    "must be finite and in [0, 100] (an elongation), got {}",
-                    self.long_axis_late
-                ),
-            ));
+        for (n, v) in [
+            ("screen.long_axis_late", self.long_axis_late),
+            ("screen.across_axis_late", self.across_axis_late),
+        ] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(ParamError::new(
+                    n,
+                    format!("must be finite and in [0, 100] (an elongation), got {v}"),
+                ));
+            }
         }
         if self.rise_checks > 1000 {
             return Err(ParamError::new(

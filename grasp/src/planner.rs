@@ -952,6 +952,7 @@ impl GdiPlanner {
                 || f.max_face_skew_m > 0.0
                 || f.max_on_top > 0.0
                 || f.long_axis_late > 0.0
+                || f.across_axis_late > 0.0
                 || f.lever_arm_late_m > 0.0
                 || f.narrow_first_m > 0.0
                 || f.border_cut == BorderCut::Late;
@@ -975,6 +976,18 @@ impl GdiPlanner {
             }
             if f.narrow_first_m > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
                 narrow_first(f.narrow_first_m, &mut s.ranked, &s.segments);
+            }
+            if f.across_axis_late > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
+                if !have_moments {
+                    s.segments.moments_into(&mut s.seg_moments);
+                    have_moments = true;
+                }
+                across_axis_late(
+                    f.across_axis_late,
+                    &mut s.ranked,
+                    &s.segments,
+                    &s.seg_moments,
+                );
             }
             if f.lever_arm_late_m > 0.0 && s.ranked.first().is_some_and(|r| r.passes) {
                 if !have_moments {
@@ -1095,6 +1108,46 @@ fn long_axis_late(
         },
         label,
     );
+}
+
+/// A grasp closing within this of a segment's minor axis closes across it
+/// ([`FittedScreen::across_axis_late`]), degrees.
+const ACROSS_MAX_DEG: f64 = 20.0;
+
+/// [`FittedScreen::across_axis_late`]: every passing candidate that closes more than
+/// [`ACROSS_MAX_DEG`] off the minor axis of a segment at least `min_elongation` times longer
+/// than wide moves behind the other passing candidates on its segment with footprints at
+/// least as free.
+fn across_axis_late(
+    min_elongation: f64,
+    ranked: &mut Vec<Ranked>,
+    segments: &Segments,
+    moments: &[[f64; 6]],
+) {
+    let label = |r: &Ranked| segments.label_at(rounded(r.cand.center));
+    passing_late_within(
+        ranked,
+        usize::MAX,
+        |r| {
+            moments
+                .get(label(r) as usize)
+                .is_some_and(|m| off_the_minor_axis(r, m, min_elongation))
+        },
+        label,
+    );
+}
+
+/// Whether `r` closes more than [`ACROSS_MAX_DEG`] off the minor axis of its segment (moments
+/// `m`), that segment being at least `min_elongation` times longer than wide
+/// ([`across_axis_late`]).
+fn off_the_minor_axis(r: &Ranked, m: &[f64; 6], min_elongation: f64) -> bool {
+    if min_elongation <= 0.0 || m[0] < 1.0 {
+        return false;
+    }
+    let (major, minor) = principal_variances(m);
+    let long = major >= min_elongation * min_elongation * minor && major > 0.0;
+    // More than ACROSS_MAX_DEG off the minor axis: within 90° − ACROSS_MAX_DEG of the major.
+    long && (r.cand.angle_rad - major_axis(m)).cos().abs() > ACROSS_MAX_DEG.to_radians().sin()
 }
 
 /// Whether `r` closes within 45° of the major axis of its segment (moments `m`), that
@@ -1644,5 +1697,72 @@ mod tests {
         top_of_pile_first(&f, &screen, 1, &mut r, &mut RiseScratch::default());
         let got: Vec<f64> = r.iter().map(|x| x.cand.score).collect();
         assert_eq!(got, [200.0, 150.0, 190.0, 100.0]);
+    }
+
+    #[test]
+    fn diagonal_grasps_of_an_elongated_segment_go_behind_square_ones() {
+        // One segment, a box 60 px long along u and 20 px wide (rows 100..120), on the table.
+        let f = box_and_slab();
+        let (w, h) = (f.width(), f.height());
+        let mask = Mask::new(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| (40..100).contains(&(i % w)) && (100..120).contains(&(i / w)))
+                .collect(),
+        )
+        .unwrap();
+        let flat = DepthImage::from_metres(w, h, vec![0.56; (w * h) as usize]).unwrap();
+        let mut segments = Segments::default();
+        segments.label_in(&flat, &mask, 0.005, |_| false);
+        let mut moments = Vec::new();
+        segments.moments_into(&mut moments);
+        let k = *f.intrinsics();
+        // Best first (angles from u): 45°, 30° and 10°, then 80° (10° off the minor axis v),
+        // then 90° with a lower GDI.
+        let ranked = || {
+            [
+                (45.0, 90.0),
+                (30.0, 90.0),
+                (10.0, 90.0),
+                (80.0, 90.0),
+                (90.0, 60.0),
+            ]
+            .into_iter()
+            .enumerate()
+            .map(|(index, (deg, gdi)): (usize, (f64, f64))| {
+                let mut cand = GraspCandidate::new(
+                    &k,
+                    Pixel::new(70.0, 110.0),
+                    f64::to_radians(deg),
+                    0.06,
+                    0.02,
+                    0.56,
+                )
+                .unwrap();
+                cand.gdi = gdi;
+                cand.score = -(index as f64);
+                Ranked {
+                    cand,
+                    index,
+                    passes: true,
+                    grip: 0.0,
+                    skewed: false,
+                    face_skew_m: 0.0,
+                }
+            })
+            .collect::<Vec<_>>()
+        };
+        let order = |e: f64| {
+            let mut r = ranked();
+            across_axis_late(e, &mut r, &segments, &moments);
+            r.iter().map(|x| x.index).collect::<Vec<_>>()
+        };
+        // 45°, 30° and 10° from u are more than 20° off v, 80° and 90° within it; the ones
+        // off go behind the last square one they may follow (GDI at least theirs): 80°.
+        assert_eq!(order(1.3), [3, 0, 1, 2, 4]);
+        // The segment is 3 times longer than wide: not at elongation 3.5; and off is off.
+        assert_eq!(order(3.5), [0, 1, 2, 3, 4]);
+        assert_eq!(order(0.0), [0, 1, 2, 3, 4]);
     }
 }

@@ -1102,3 +1102,20 @@ fn a_flat_object_is_grasped_across_its_narrow_side() {
         ..FittedScreen::default()
     }));
 }
+
+#[test]
+fn the_across_axis_elongation_is_validated() {
+    for bad in [-1.0, f64::NAN, 101.0] {
+        assert!(
+            rejected(FittedScreen {
+                across_axis_late: bad,
+                ..FittedScreen::default()
+            }),
+            "{bad}"
+        );
+    }
+    assert!(!rejected(FittedScreen {
+        across_axis_late: 1.3,
+        ..FittedScreen::default()
+    }));
+}
