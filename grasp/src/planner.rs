@@ -1097,17 +1097,38 @@ fn long_axis_late(
     segments: &Segments,
     moments: &[[f64; 6]],
 ) {
+    segment_late(ranked, segments, moments, |r, m| {
+        closes_along_long_axis(r, m, min_elongation)
+    });
+}
+
+/// Every passing candidate for which `late(candidate, moments of its segment)` holds moves
+/// behind the other passing candidates on its segment with footprints at least as free.
+fn segment_late(
+    ranked: &mut Vec<Ranked>,
+    segments: &Segments,
+    moments: &[[f64; 6]],
+    late: impl Fn(&Ranked, &[f64; 6]) -> bool,
+) {
     let label = |r: &Ranked| segments.label_at(rounded(r.cand.center));
     passing_late_within(
         ranked,
         usize::MAX,
-        |r| {
-            moments
-                .get(label(r) as usize)
-                .is_some_and(|m| closes_along_long_axis(r, m, min_elongation))
-        },
+        |r| moments.get(label(r) as usize).is_some_and(|m| late(r, m)),
         label,
     );
+}
+
+/// Whether the pixels with moments `m` are at least `min_elongation` times longer than wide
+/// (the square root of the ratio of the covariance's eigenvalues; never for an empty set or
+/// `min_elongation` ≤ 0).
+fn elongated(m: &[f64; 6], min_elongation: f64) -> bool {
+    if min_elongation <= 0.0 || m[0] < 1.0 {
+        return false;
+    }
+    let (major, minor) = principal_variances(m);
+    // Elongation² against the threshold², without a division by a zero width.
+    major >= min_elongation * min_elongation * minor && major > 0.0
 }
 
 /// A grasp closing within this of a segment's minor axis closes across it
@@ -1124,42 +1145,24 @@ fn across_axis_late(
     segments: &Segments,
     moments: &[[f64; 6]],
 ) {
-    let label = |r: &Ranked| segments.label_at(rounded(r.cand.center));
-    passing_late_within(
-        ranked,
-        usize::MAX,
-        |r| {
-            moments
-                .get(label(r) as usize)
-                .is_some_and(|m| off_the_minor_axis(r, m, min_elongation))
-        },
-        label,
-    );
+    segment_late(ranked, segments, moments, |r, m| {
+        off_the_minor_axis(r, m, min_elongation)
+    });
 }
 
 /// Whether `r` closes more than [`ACROSS_MAX_DEG`] off the minor axis of its segment (moments
 /// `m`), that segment being at least `min_elongation` times longer than wide
 /// ([`across_axis_late`]).
 fn off_the_minor_axis(r: &Ranked, m: &[f64; 6], min_elongation: f64) -> bool {
-    if min_elongation <= 0.0 || m[0] < 1.0 {
-        return false;
-    }
-    let (major, minor) = principal_variances(m);
-    let long = major >= min_elongation * min_elongation * minor && major > 0.0;
     // More than ACROSS_MAX_DEG off the minor axis: within 90° − ACROSS_MAX_DEG of the major.
-    long && (r.cand.angle_rad - major_axis(m)).cos().abs() > ACROSS_MAX_DEG.to_radians().sin()
+    elongated(m, min_elongation)
+        && (r.cand.angle_rad - major_axis(m)).cos().abs() > ACROSS_MAX_DEG.to_radians().sin()
 }
 
 /// Whether `r` closes within 45° of the major axis of its segment (moments `m`), that
 /// segment being at least `min_elongation` times longer than wide ([`long_axis_late`]).
 fn closes_along_long_axis(r: &Ranked, m: &[f64; 6], min_elongation: f64) -> bool {
-    if min_elongation <= 0.0 || m[0] < 1.0 {
-        return false;
-    }
-    let (major, minor) = principal_variances(m);
-    // Elongation² against the threshold², without a division by a zero width.
-    let long = major >= min_elongation * min_elongation * minor && major > 0.0;
-    long && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
+    elongated(m, min_elongation) && (r.cand.angle_rad - major_axis(m)).cos().abs() > FRAC_1_SQRT_2
 }
 
 /// The distance (m, at the grasp's depth) from the centroid of the pixels with moments `m`
