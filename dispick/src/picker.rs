@@ -100,8 +100,9 @@ pub enum Variant {
     DisperseGrasp,
     /// Disperse+Grasp with the project's improved rule and push (not in the paper): a grasp
     /// that just failed on an unchanged scene is not tried again (push instead), at most two
-    /// consecutive pushes that move nothing, and a singulating push
-    /// ([`dispick_push::SingulatingPush`]) instead of the push toward the freest point.
+    /// consecutive pushes that move nothing, an object the image border cuts pulled into view
+    /// before it is grasped, and a singulating push ([`dispick_push::SingulatingPush`]) instead
+    /// of the push toward the freest point ([`PolicyParams::improved`]).
     DisperseGraspPlus,
 }
 
@@ -655,7 +656,7 @@ impl Picker {
         };
 
         let gdi: Vec<f64> = candidates[..n_local].iter().map(|c| c.gdi).collect();
-        let (choice, mut reason) = choose_with(
+        let (mut choice, mut reason) = choose_with(
             &self.params,
             &RuleInput {
                 has_objects: area_fraction > 0.0,
@@ -669,6 +670,17 @@ impl Picker {
                 consecutive_pushes: self.consecutive_pushes,
             },
         );
+        // An object the image border cuts is pulled into view before it is grasped.
+        let mut grasp_instead = 0;
+        if let Choice::Grasp(i) = choice
+            && self.params.disperse
+            && self.params.pull_border_cut
+            && self.idle_pushes == 0
+            && self.consecutive_pushes < MAX_BORDER_PULLS
+            && border_cut(frame, &candidates[i], self.params.pull_border_within_m)?
+        {
+            (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::BorderCut, i);
+        }
         self.pending_grasp = None;
         let (mut decision, mut chosen) = match choice {
             Choice::Done => (Decision::Done, None),
@@ -683,6 +695,10 @@ impl Picker {
                 // contact and moves nothing, and the unchanged scene would plan it again);
                 // with no candidate, the centre of each object region, largest first.
                 let origins: Vec<(Option<usize>, Result<Pixel>)> = match from {
+                    // The pull is for that object only.
+                    Some(i0) if reason == Reason::BorderCut => {
+                        vec![(Some(i0), Ok(candidates[i0].center))]
+                    }
                     Some(i0) => {
                         let n = self.params.top_n.min(candidates.len());
                         std::iter::once(i0)
@@ -704,8 +720,9 @@ impl Picker {
                     // when there is none — never end the run on a push that cannot be planned.
                     Err(_) if !candidates.is_empty() => {
                         reason = Reason::PushUnplannable;
-                        self.pending_grasp = Some(candidates[0].clone());
-                        (Decision::Grasp(candidates[0].clone()), Some(0))
+                        let j = grasp_instead;
+                        self.pending_grasp = Some(candidates[j].clone());
+                        (Decision::Grasp(candidates[j].clone()), Some(j))
                     }
                     // Nothing to grasp and the push planner refuses every origin (no room
                     // behind an object cut by the image edge, no free space): stop.
@@ -789,6 +806,33 @@ impl Picker {
 
 /// How many object regions a push with no candidate tries to start from.
 const MAX_OBJECT_ORIGINS: usize = 4;
+
+/// Most pulls into view in a row (`PolicyParams::pull_border_cut`).
+const MAX_BORDER_PULLS: usize = 2;
+
+/// True when `c` is centred within `within_m` of the image border (metres at the support's
+/// depth there) on an object that reaches the border (the singulating push's test, with its
+/// default tolerances).
+fn border_cut(frame: &RgbdFrame, c: &GraspCandidate, within_m: f64) -> Result<bool> {
+    let (w, h) = (frame.width() as f64, frame.height() as f64);
+    let at = c.center;
+    let d_px =
+        at.u.min(at.v)
+            .min(w - 1.0 - at.u)
+            .min(h - 1.0 - at.v)
+            .max(0.0);
+    let z = at
+        .to_index(frame.width(), frame.height())
+        .map(|(u, v)| frame.support().map(|s| s.depth_at(u, v) as f64))
+        .transpose()?
+        .filter(|z| z.is_finite() && *z > 0.0)
+        .unwrap_or(c.depth_m);
+    if frame.intrinsics().pixels_to_metres(d_px, z) > within_m {
+        return Ok(false);
+    }
+    let d = dispick_push::SingulateParams::default();
+    Ok(dispick_push::image_border_cut(frame, at, d.free_tolerance_m, d.border_step_m)?.is_some())
+}
 
 /// Plans a push from each origin in turn and keeps the first safe plan (room behind the object
 /// for the closed fingers); else the first plan at all; else the first error. Returns the

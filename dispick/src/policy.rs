@@ -53,6 +53,28 @@ pub struct PolicyParams {
     /// (0 = no cap, the paper's rule).
     #[serde(default)]
     pub max_consecutive_pushes: usize,
+    /// With the clutter rule: when the chosen grasp's object reaches the image border (its
+    /// depth segment runs off the camera's view, [`dispick_push::image_border_cut`]), push it
+    /// into view first ([`Reason::BorderCut`]; the singulating push pulls it in from past the
+    /// border) — at most twice in a row, and not right after a push that moved nothing. A
+    /// grasp on the part of an object the camera sees closes far from its centre of mass:
+    /// in the simulator such grasps failed 60 % of the time (docs/EXPERIMENTS.md). Off in the
+    /// paper's rule.
+    #[serde(default)]
+    pub pull_border_cut: bool,
+    /// With `pull_border_cut`: only a grasp centred within this distance of the image border
+    /// is replaced by a pull (metres on the support; the camera sees little of such an object).
+    /// Grasps farther in fail little more often than others: in the simulator (8000 attempts
+    /// of Grasp-optim-adaptive and Disperse+Grasp+ at the development seeds 101 and 102, camera
+    /// at 0.7 m) grasps centred 0–3.4 cm from the image border failed 79 % of the time,
+    /// 3.4–4.5 cm 27 %, 4.5–5.7 cm 17 %, 5.7–6.8 cm 13 % and beyond 7 cm 4–5 %, while a pull
+    /// costs about three quarters of a grasp's robot time (docs/EXPERIMENTS.md).
+    #[serde(default = "default_pull_border_within")]
+    pub pull_border_within_m: f64,
+}
+
+fn default_pull_border_within() -> f64 {
+    0.05
 }
 
 impl Default for PolicyParams {
@@ -70,6 +92,8 @@ impl Default for PolicyParams {
             clear_gdi: None,
             sparse_needs_clear: false,
             max_consecutive_pushes: 0,
+            pull_border_cut: false,
+            pull_border_within_m: default_pull_border_within(),
         }
     }
 }
@@ -82,7 +106,10 @@ impl PolicyParams {
     /// other axis it is a different grasp — slips 32 → 25 and 37 → 30 on the same heaps at
     /// seeds 0 and 2, docs/EXPERIMENTS.md), at most two consecutive pushes that move nothing
     /// and three pushes in a row, and
-    /// in a sparse scene a grasp only when its footprints are free (a push otherwise). Why:
+    /// in a sparse scene a grasp only when its footprints are free (a push otherwise), and an
+    /// object the image border cuts pulled into view before a grasp within 5 cm of the border
+    /// (`pull_border_cut`: GS 96.1 / 95.9 → 96.9 / 96.5 % at the development seeds 101 / 102,
+    /// docs/EXPERIMENTS.md). Why:
     /// grasps chosen in sparse scenes with a blocked footprint succeeded 5 of 22 times under
     /// the paper's rule (docs/EXPERIMENTS.md); and over the logged
     /// attempts the colour-only local clutter does not predict a failure (ROC AUC 0.41–0.43,
@@ -95,6 +122,7 @@ impl PolicyParams {
             clear_gdi: Some(99.0),
             sparse_needs_clear: true,
             max_consecutive_pushes: 3,
+            pull_border_cut: true,
             ..Default::default()
         }
     }
@@ -125,6 +153,7 @@ impl PolicyParams {
             }
         }
         ParamError::check_non_negative("repeat_radius_m", self.repeat_radius_m)?;
+        ParamError::check_non_negative("pull_border_within_m", self.pull_border_within_m)?;
         if let Some(a) = self.repeat_angle_deg
             && !(a.is_finite() && (0.0..=90.0).contains(&a))
         {
@@ -177,6 +206,9 @@ pub enum Reason {
     SparseBlocked,
     /// The last pushes reached `max_consecutive_pushes`: grasp the best candidate.
     PushCap,
+    /// The chosen grasp's object runs off the image: push it into view first
+    /// (`pull_border_cut`).
+    BorderCut,
 }
 
 /// What the rule decided.

@@ -561,3 +561,73 @@ fn a_push_without_room_behind_the_top_candidate_pushes_another_cluttered_one() {
         "{d:?}"
     );
 }
+
+#[test]
+fn a_grasp_near_the_image_border_on_a_cut_object_becomes_a_pull_into_view() {
+    // 1 px = 5 mm. A box running off the top border (rows 0..12) and one inside the image.
+    let frame = boxes(&[(40, 0, 80, 12), (40, 50, 80, 70)]);
+    let pull = PolicyParams {
+        t_global: 3.0,
+        t_local: 3.0,
+        pull_border_cut: true,
+        ..Default::default()
+    };
+    let make = |p: PolicyParams, at: Pixel| {
+        Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 2.0,
+                hot: None,
+            })
+            .grasp_planner(Fixed(vec![at]))
+            .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+            .push_planner(dispick::push::SingulatingPush::default())
+            .policy(p)
+            .build()
+            .unwrap()
+    };
+    // Centred 3 cm from the border on the cut box: pulled in from past the border.
+    let mut pk = make(pull, Pixel::new(60.0, 6.0));
+    let (d, t) = pk.decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::BorderCut);
+    let Decision::Push(plan) = d else {
+        panic!("{d:?}")
+    };
+    assert!(plan.start.v < 0.0 && plan.end.v > 6.0, "{plan:?}");
+    assert!((plan.start.u - 59.5).abs() < 1.0, "{plan:?}");
+    // A pull that moved nothing is not tried again: the grasp.
+    dispick::core::Policy::report(&mut pk, &Outcome::Pushed { moved: false });
+    let (d, t) = pk.decide_traced(&frame).unwrap();
+    assert!(matches!(d, Decision::Grasp(_)), "{d:?} {:?}", t.reason);
+    // Off (the paper's rule and the default), farther than 5 cm from the border, or on an
+    // object the border does not cut: the grasp.
+    let off = PolicyParams {
+        pull_border_cut: false,
+        ..pull
+    };
+    for (p, at) in [
+        (off, Pixel::new(60.0, 6.0)),
+        (
+            PolicyParams {
+                pull_border_within_m: 0.02,
+                ..pull
+            },
+            Pixel::new(60.0, 6.0),
+        ),
+        (pull, Pixel::new(60.0, 60.0)),
+    ] {
+        let (d, t) = make(p, at).decide_traced(&frame).unwrap();
+        assert!(
+            matches!(d, Decision::Grasp(_)),
+            "{at:?}: {d:?} {:?}",
+            t.reason
+        );
+    }
+    assert!(
+        PolicyParams {
+            pull_border_within_m: -1.0,
+            ..pull
+        }
+        .validate()
+        .is_err()
+    );
+}

@@ -25,8 +25,10 @@
 //! Not for: pushing with a model of object dynamics (this is a geometric heuristic), grasp
 //! planning, or anything that needs the colour image.
 
+mod border;
 mod planner;
 mod singulate;
 
+pub use border::{BorderCut, ImageSide, image_border_cut};
 pub use planner::{FreeSpace, FreestPointPush, PushError, PushParams, free_space, free_space_with};
 pub use singulate::{SingulateParams, SingulatingPush};

@@ -35,6 +35,29 @@ pub struct SingulateParams {
     pub workspace_margin_m: f64,
     /// Keep the free-space distance map in the plan (for pictures).
     pub keep_distance_map: bool,
+    /// An object whose depth segment reaches the image border ([`crate::image_border_cut`]) is
+    /// pulled into view instead: the closed fingers go down this far past the border, beyond
+    /// the part the camera sees, and push straight in (metres; 0 = off, the target is pushed
+    /// like any other). The start is not seen, so such a plan is never marked safe.
+    pub border_pull_behind_m: f64,
+    /// Where the pull ends: this far inside the image border (metres), so that the object's far
+    /// side, which the fingers push, ends inside the view.
+    pub border_pull_inside_m: f64,
+    /// Largest depth step between neighbouring pixels of one object's segment for the
+    /// border test (metres).
+    pub border_step_m: f64,
+}
+
+fn default_border_pull_behind() -> f64 {
+    0.10
+}
+
+fn default_border_pull_inside() -> f64 {
+    0.06
+}
+
+fn default_border_step() -> f64 {
+    0.005
 }
 
 impl Default for SingulateParams {
@@ -54,6 +77,9 @@ impl Default for SingulateParams {
             push_height_m: 0.02,
             workspace_margin_m: 0.03,
             keep_distance_map: true,
+            border_pull_behind_m: default_border_pull_behind(),
+            border_pull_inside_m: default_border_pull_inside(),
+            border_step_m: default_border_step(),
         }
     }
 }
@@ -69,6 +95,7 @@ impl SingulateParams {
             ("max_behind_m", self.max_behind_m),
             ("max_extent_m", self.max_extent_m),
             ("finger_half_m", self.finger_half_m),
+            ("border_step_m", self.border_step_m),
         ] {
             if !(x.is_finite() && x > 0.0 && x < 2.0) {
                 return Err(ParamError::new(
@@ -82,6 +109,8 @@ impl SingulateParams {
             ("palm_height_m", self.palm_height_m),
             ("push_height_m", self.push_height_m),
             ("workspace_margin_m", self.workspace_margin_m),
+            ("border_pull_behind_m", self.border_pull_behind_m),
+            ("border_pull_inside_m", self.border_pull_inside_m),
         ] {
             if !(x.is_finite() && (0.0..2.0).contains(&x)) {
                 return Err(ParamError::new(
@@ -123,6 +152,112 @@ impl SingulatingPush {
     pub fn params(&self) -> &SingulateParams {
         &self.params
     }
+
+    /// The pull of an object the image border cuts: the closed fingers go down
+    /// `border_pull_behind_m` past the border, level with the middle of the object's run along
+    /// it, and push straight into the image until `border_pull_inside_m` inside the border (or
+    /// the workspace margin, whichever is farther in). Depth past the border is the support
+    /// plane's, extended (the nearest border pixel's support without a plane).
+    fn pull_into_view(
+        &self,
+        frame: &RgbdFrame,
+        from: Pixel,
+        cut: &crate::BorderCut,
+    ) -> Result<PushPlan, Error> {
+        let p = &self.params;
+        let (w, h) = (frame.width(), frame.height());
+        let k = frame.intrinsics();
+        let support = frame.support()?;
+        let (su, sv) = from.to_index(w, h).ok_or(PushError::OriginOutside {
+            u: from.u,
+            v: from.v,
+        })?;
+        let bg_s = support.depth_at(su, sv);
+        if bg_s.is_nan() {
+            return Err(PushError::UnknownSupport(su, sv).into());
+        }
+        let to_px = |m: f64| k.metres_to_pixels(m, bg_s as f64);
+        let fs = free_space_with(frame, p.free_tolerance_m, p.keep_distance_map)?;
+        let (nu, nv) = cut.side.inward();
+        let along = 0.5 * (cut.span.0 as f64 + cut.span.1 as f64);
+        let (bu, bv) = match cut.side {
+            crate::ImageSide::Top => (along, 0.0),
+            crate::ImageSide::Bottom => (along, (h - 1) as f64),
+            crate::ImageSide::Left => (0.0, along),
+            crate::ImageSide::Right => ((w - 1) as f64, along),
+        };
+        let behind = to_px(p.border_pull_behind_m);
+        let start = Pixel::new(bu - nu * behind, bv - nv * behind);
+        let margin = to_px(p.workspace_margin_m);
+        let b = fs.bounds;
+        let inside = |q: &Pixel| {
+            q.u >= b.u0 as f64 + margin
+                && q.v >= b.v0 as f64 + margin
+                && q.u < b.u1 as f64 - margin
+                && q.v < b.v1 as f64 - margin
+                && q.to_index(w, h)
+                    .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv))
+        };
+        // From the wanted end inward, to the first point inside the workspace's margin (at
+        // most to the middle of the image).
+        let first = to_px(p.border_pull_inside_m);
+        let deepest = 0.5 * if nu != 0.0 { w as f64 } else { h as f64 };
+        let mut t = first;
+        let end = loop {
+            let q = Pixel::new(bu + nu * t, bv + nv * t);
+            if inside(&q) {
+                break q;
+            }
+            t += 1.0;
+            if t > deepest {
+                return Err(PushError::NoRoomBehind {
+                    u: from.u,
+                    v: from.v,
+                }
+                .into());
+            }
+        };
+        let plane = support.plane();
+        let support_at = |q: &Pixel| -> f64 {
+            if let Some((iu, iv)) = q.to_index(w, h) {
+                let d = support.depth_at(iu, iv);
+                if d.is_finite() {
+                    return d as f64;
+                }
+            }
+            if let Some(d) = plane.map(|pl| pl.depth_at(k, q.u, q.v))
+                && d.is_finite()
+                && d > 0.0
+            {
+                return d;
+            }
+            let (cu, cv) = (
+                q.u.clamp(0.0, (w - 1) as f64) as u32,
+                q.v.clamp(0.0, (h - 1) as f64) as u32,
+            );
+            let d = support.depth_at(cu, cv);
+            if d.is_finite() { d as f64 } else { bg_s as f64 }
+        };
+        let start_camera_m = k.deproject(start.u, start.v, support_at(&start) - p.push_height_m)?;
+        let end_camera_m = k.deproject(end.u, end.v, support_at(&end) - p.push_height_m)?;
+        Ok(PushPlan {
+            from,
+            start,
+            end,
+            freest: Pixel::new(fs.freest.0 as f64, fs.freest.1 as f64),
+            start_camera_m,
+            end_camera_m,
+            push_height_m: p.push_height_m,
+            length_m: (end_camera_m - start_camera_m).norm(),
+            safe: false,
+            freest_clearance_px: fs.clearance_px,
+            distance_map: p
+                .keep_distance_map
+                .then(|| DistanceMap::new(w, h, fs.distance))
+                .transpose()?
+                .map(Arc::new),
+        })
+    }
 }
 
 /// One direction's geometry, pixels along the direction from the origin.
@@ -146,6 +281,12 @@ impl PushPlanner for SingulatingPush {
         let (su, sv) = from.to_index(w, h).ok_or_else(outside)?;
         if !frame.in_workspace(su, sv) {
             return Err(outside().into());
+        }
+        if p.border_pull_behind_m > 0.0
+            && let Some(cut) =
+                crate::image_border_cut(frame, from, p.free_tolerance_m, p.border_step_m)?
+        {
+            return self.pull_into_view(frame, from, &cut);
         }
         // The distance map is needed for the corridors.
         let fs = free_space_with(frame, p.free_tolerance_m, true)?;
@@ -399,5 +540,68 @@ mod tests {
                 .plan(&f, Pixel::new(-5.0, 10.0))
                 .is_err()
         );
+    }
+
+    /// The 0.6 m view with a workspace inset 10 pixels from the image border.
+    fn inset(f: RgbdFrame) -> RgbdFrame {
+        let ws =
+            dispick_core::Workspace::Rect(dispick_core::PixelRect::new(10, 10, 290, 290).unwrap());
+        f.with_workspace(ws).unwrap()
+    }
+
+    #[test]
+    fn an_object_the_image_border_cuts_is_pulled_into_view() {
+        // A box running off the top of the image (rows 0..25), a neighbour clear of the border.
+        let f = inset(scene(&[(120, 0, 180, 25), (200, 150, 230, 180)]));
+        let plan = SingulatingPush::default()
+            .plan(&f, Pixel::new(150.0, 15.0))
+            .unwrap();
+        let show = format!("{:?} -> {:?}", plan.start, plan.end);
+        // Down past the border (0.10 m ≈ 50 px at 0.6 m), level with the box's middle.
+        assert!((plan.start.u - 149.5).abs() < 1.0, "{show}");
+        assert!(plan.start.v < -40.0, "{show}");
+        // Straight in, ending 6 cm (≈ 30 px) inside the border, inside the workspace.
+        assert!((plan.end.u - plan.start.u).abs() < 1e-9, "{show}");
+        assert!(plan.end.v > 25.0 && plan.end.v < 45.0, "{show}");
+        assert!(!plan.safe, "the start is not seen: {show}");
+        // The camera points sit on the support plane's extension, at push height.
+        assert!(
+            (plan.start_camera_m.z - 0.58).abs() < 1e-6,
+            "{:?}",
+            plan.start_camera_m
+        );
+        assert!(plan.start_camera_m.y < -0.09, "{:?}", plan.start_camera_m);
+        assert!((plan.length_m - (plan.end_camera_m - plan.start_camera_m).norm()).abs() < 1e-12);
+        // The neighbour, clear of the border, gets the ordinary singulating push.
+        let other = SingulatingPush::default()
+            .plan(&f, Pixel::new(215.0, 165.0))
+            .unwrap();
+        assert!(other.start.v >= 0.0 && other.end.v >= 0.0, "{other:?}");
+        // Off, the box at the border is pushed like any other (never from outside the image).
+        let off = SingulatingPush::new(SingulateParams {
+            border_pull_behind_m: 0.0,
+            ..Default::default()
+        })
+        .unwrap();
+        if let Ok(p) = off.plan(&f, Pixel::new(150.0, 15.0)) {
+            assert!(p.start.v >= 0.0, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn each_border_pulls_inward() {
+        let f = inset(scene(&[
+            (0, 130, 20, 170),
+            (280, 60, 300, 90),
+            (100, 285, 130, 300),
+        ]));
+        let s = SingulatingPush::default();
+        let left = s.plan(&f, Pixel::new(15.0, 150.0)).unwrap();
+        assert!(left.start.u < 0.0 && left.end.u > 20.0, "{left:?}");
+        assert!((left.start.v - 149.5).abs() < 1.0, "{left:?}");
+        let right = s.plan(&f, Pixel::new(285.0, 75.0)).unwrap();
+        assert!(right.start.u > 299.0 && right.end.u < 280.0, "{right:?}");
+        let bottom = s.plan(&f, Pixel::new(115.0, 287.0)).unwrap();
+        assert!(bottom.start.v > 299.0 && bottom.end.v < 285.0, "{bottom:?}");
     }
 }

@@ -1,0 +1,57 @@
+//! An object lying past the image border: Disperse+Grasp+ pulls it into view, then grasps it.
+
+use dispick::core::{Decision, Isometry3, Policy, Vector3};
+use dispick::{Picker, Reason, Variant};
+use dispick_eval::{HeapSetup, Protocol, default_library};
+use dispick_sim::{PileParams, SimConfig, Simulation};
+
+#[test]
+fn an_object_past_the_image_border_is_pulled_into_view_then_grasped() {
+    let setup = HeapSetup {
+        protocol: Protocol::Singles,
+        ..HeapSetup::default()
+    };
+    let base: SimConfig = setup.sim.clone();
+    let pile = PileParams {
+        kinds: Some(vec!["wood_block".into()]),
+        count_min: 1,
+        count_max: 1,
+        ..base.pile.clone()
+    };
+    let mut sim =
+        Simulation::with_shared_library(SimConfig { pile, ..base }, default_library()).unwrap();
+    sim.new_heap(0, 0).unwrap();
+    let id = sim.scene().object_ids()[0];
+    // The 8.5 x 8.5 x 20 cm block lying along x, its centre 0.255 m out in y: at 0.7 m the image
+    // reaches 0.273 m, so the camera sees a 6 cm strip of it.
+    let lying = Vector3::y() * std::f64::consts::FRAC_PI_2;
+    let pose = Isometry3::new(Vector3::new(0.05, 0.255, 0.0430), lying);
+    sim.scene_mut().set_object_pose(id, pose).unwrap();
+    let mut picker = Picker::variant(Variant::DisperseGraspPlus, 7).unwrap();
+    let frame = sim.observe().unwrap();
+    let (d, t) = picker.decide_traced(&frame).unwrap();
+    let Decision::Push(plan) = &d else {
+        panic!("expected a pull, got {d:?} ({:?})", t.reason);
+    };
+    assert!(
+        matches!(t.reason, Reason::BorderCut | Reason::NoCandidate),
+        "{:?}",
+        t.reason
+    );
+    // The fingers go down past the image border and push in.
+    let h = frame.height() as f64;
+    assert!(plan.start.v < 0.0 || plan.start.v > h, "{:?}", plan.start);
+    let out = sim.push(plan).unwrap();
+    assert!(!out.blocked && out.lost.is_empty(), "{out:?}");
+    picker.report(&dispick::core::Outcome::from(&out));
+    let y = sim.scene().object_pose(id).unwrap().translation.y;
+    assert!(y.abs() < 0.20, "still at y = {y}");
+    // Now wholly in view: grasped.
+    let frame = sim.observe().unwrap();
+    let (d, t) = picker.decide_traced(&frame).unwrap();
+    let Decision::Grasp(c) = &d else {
+        panic!("expected a grasp, got {d:?} ({:?})", t.reason);
+    };
+    let g = sim.grasp(c).unwrap();
+    assert!(g.success, "{:?}", g.cause);
+}

@@ -1,0 +1,104 @@
+//! `image_border_cut`: which objects run off the camera's view.
+
+use dispick_core::{Background, CameraIntrinsics, DepthImage, Pixel, RgbImage, RgbdFrame};
+use dispick_push::{ImageSide, image_border_cut};
+
+/// A 0.6 m top-down 200 x 150 view with boxes (u0, v0, u1, v1, height m).
+fn frame(boxes: &[(u32, u32, u32, u32, f32)]) -> RgbdFrame {
+    let (w, h) = (200u32, 150u32);
+    let k = CameraIntrinsics::new(200.0, 200.0, 99.5, 74.5, w, h).unwrap();
+    let mut z = vec![0.6f32; (w * h) as usize];
+    for &(u0, v0, u1, v1, ht) in boxes {
+        for v in v0..v1 {
+            for u in u0..u1 {
+                z[(v * w + u) as usize] = 0.6 - ht;
+            }
+        }
+    }
+    RgbdFrame::new(
+        RgbImage::new(w, h),
+        DepthImage::from_metres(w, h, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(0.6))
+    .unwrap()
+}
+
+#[test]
+fn a_box_off_the_top_is_cut_one_inside_is_not() {
+    let f = frame(&[(50, 0, 90, 20, 0.04), (120, 60, 150, 90, 0.04)]);
+    let cut = image_border_cut(&f, Pixel::new(70.0, 10.0), 0.015, 0.005)
+        .unwrap()
+        .expect("cut");
+    assert_eq!(cut.side, ImageSide::Top);
+    assert_eq!(cut.span, (50, 89));
+    assert_eq!(cut.reach_px, 20);
+    assert_eq!(cut.pixels, 40 * 20);
+    assert_eq!(
+        image_border_cut(&f, Pixel::new(135.0, 75.0), 0.015, 0.005).unwrap(),
+        None
+    );
+    // Bare table under the point and nothing within 3 pixels: no object, no cut.
+    assert_eq!(
+        image_border_cut(&f, Pixel::new(100.0, 120.0), 0.015, 0.005).unwrap(),
+        None
+    );
+}
+
+#[test]
+fn a_taller_neighbour_touching_it_is_another_segment() {
+    // An object in the middle touching (no gap) a 10 cm box that runs off the right border:
+    // the depth step between them separates the two, so only the box is cut.
+    let f = frame(&[(120, 60, 170, 90, 0.04), (170, 50, 200, 100, 0.10)]);
+    assert_eq!(
+        image_border_cut(&f, Pixel::new(140.0, 75.0), 0.015, 0.005).unwrap(),
+        None
+    );
+    let cut = image_border_cut(&f, Pixel::new(185.0, 75.0), 0.015, 0.005)
+        .unwrap()
+        .expect("cut");
+    assert_eq!(
+        (cut.side, cut.span, cut.reach_px),
+        (ImageSide::Right, (50, 99), 30)
+    );
+    // The same height: one segment, and it reaches the border.
+    let g = frame(&[(120, 60, 170, 90, 0.04), (170, 50, 200, 100, 0.04)]);
+    assert!(
+        image_border_cut(&g, Pixel::new(140.0, 75.0), 0.015, 0.005)
+            .unwrap()
+            .is_some()
+    );
+}
+
+#[test]
+fn grazing_the_border_with_two_pixels_is_not_a_cut() {
+    let f = frame(&[(60, 0, 62, 30, 0.04), (62, 1, 90, 30, 0.04)]);
+    assert_eq!(
+        image_border_cut(&f, Pixel::new(75.0, 15.0), 0.015, 0.005).unwrap(),
+        None
+    );
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let f = frame(&[(50, 0, 90, 20, 0.04)]);
+    assert!(image_border_cut(&f, Pixel::new(-1.0, 10.0), 0.015, 0.005).is_err());
+    assert!(image_border_cut(&f, Pixel::new(70.0, 10.0), f64::NAN, 0.005).is_err());
+    assert!(image_border_cut(&f, Pixel::new(70.0, 10.0), 0.015, 0.0).is_err());
+}
+
+#[test]
+fn a_wall_along_the_border_is_not_an_object_to_pull() {
+    // A 10 cm wall along the whole top border with an object leaning on it at the same height.
+    let f = frame(&[(0, 0, 200, 8, 0.10), (80, 8, 110, 30, 0.10)]);
+    assert_eq!(
+        image_border_cut(&f, Pixel::new(95.0, 20.0), 0.015, 0.005).unwrap(),
+        None
+    );
+    // An object running off the border next to another that does: bare support on one side
+    // is enough.
+    let g = frame(&[(40, 0, 70, 20, 0.04), (70, 0, 100, 20, 0.08)]);
+    let cut = image_border_cut(&g, Pixel::new(55.0, 10.0), 0.015, 0.005).unwrap();
+    assert_eq!(cut.map(|c| c.span), Some((40, 69)));
+}
