@@ -769,8 +769,20 @@ impl Picker {
         };
         let robot = match &self.robot {
             Some(cell) => {
-                let (plan, swap) =
+                let (mut plan, mut swap) =
                     robot_step(cell, &real_k, &decision, chosen, &candidates, &mut warnings)?;
+                // A pull into view the robot cannot reach: the grasp it replaced.
+                if reason == Reason::BorderCut && plan.as_ref().is_some_and(|p| !p.reachable) {
+                    let j = grasp_instead;
+                    (decision, chosen, reason) = (
+                        Decision::Grasp(candidates[j].clone()),
+                        Some(j),
+                        Reason::PushUnplannable,
+                    );
+                    self.pending_grasp = Some(candidates[j].clone());
+                    (plan, swap) =
+                        robot_step(cell, &real_k, &decision, chosen, &candidates, &mut warnings)?;
+                }
                 if let Some(j) = swap {
                     decision = Decision::Grasp(candidates[j].clone());
                     self.pending_grasp = Some(candidates[j].clone());

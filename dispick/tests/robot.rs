@@ -175,3 +175,59 @@ fn pushes_get_start_and_end_poses() {
     // Both at push height: 2 cm above the table (z = 0).
     assert!((r.tcp_base[2][3] - 0.02).abs() < 1e-3 && (end.tcp_base[2][3] - 0.02).abs() < 1e-3);
 }
+
+/// One fixed candidate.
+struct OneCandidate(Pixel);
+
+impl GraspPlanner for OneCandidate {
+    fn plan(&self, frame: &RgbdFrame, _: &PlanContext) -> Result<Vec<GraspCandidate>> {
+        let mut g = GraspCandidate::new(frame.intrinsics(), self.0, 0.0, 0.05, 0.02, 0.55)?
+            .with_score(100.0);
+        (g.opening_px, g.width_px, g.gdi, g.gdi_plus) = (12.0, 5.0, 100.0, 100.0);
+        Ok(vec![g])
+    }
+}
+
+#[test]
+fn a_pull_into_view_out_of_the_robots_reach_grasps_instead() {
+    // A box running off the top of the image, the candidate 2.4 cm from the border: the rule
+    // pulls it in from 10 cm past the border. With the camera far enough along base y the pull's
+    // start is out of reach while the grasp is not: the grasp, never an unreachable pull.
+    let f = common::boxes_frame(&[(60, 0, 100, 12, 0.05)], |_, _| [120, 120, 120]);
+    let p = PolicyParams {
+        t_global: 1e9,
+        pull_border_cut: true,
+        ..PolicyParams::default()
+    };
+    let (mut pulled, mut grasped) = (false, false);
+    for c in 40..170 {
+        // Image rows grow toward base −y: the top border, and the pull's start past it, lie
+        // farther from the base than the box.
+        let y = c as f64 * 0.01;
+        let mount = CameraMount::ToBase(Isometry3::from_parts(
+            Translation3::new(0.0, y, 0.6),
+            top_down_rotation(0.0),
+        ));
+        let mut picker = Picker::builder()
+            .grasp_planner(OneCandidate(Pixel::new(80.0, 6.0)))
+            .push_planner(dispick::push::SingulatingPush::default())
+            .policy(p)
+            .robot(cell(mount, DEFAULT_JOINTS))
+            .build()
+            .unwrap();
+        let (d, t) = picker.decide_traced(&f).unwrap();
+        let r = t.robot.unwrap();
+        match (&d, t.reason) {
+            (Decision::Push(_), dispick::Reason::BorderCut) => {
+                assert!(r.reachable, "{:?}", r.reason);
+                pulled = true;
+            }
+            (Decision::Grasp(_), dispick::Reason::PushUnplannable) => grasped |= r.reachable,
+            _ => {}
+        }
+    }
+    assert!(
+        pulled && grasped,
+        "pulled {pulled}, grasped instead {grasped}"
+    );
+}
