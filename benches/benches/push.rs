@@ -4,18 +4,23 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use dispick_core::{
     Background, CameraIntrinsics, DepthImage, Pixel, PushPlanner, RgbImage, RgbdFrame,
 };
-use dispick_push::FreestPointPush;
+use dispick_push::{FreestPointPush, SingulatingPush, image_border_cut};
 use std::hint::black_box;
 
 fn synthetic_640() -> RgbdFrame {
-    let (w, h) = (640u32, 480u32);
-    let mut z = vec![0.6f32; (w * h) as usize];
-    for (u0, v0, s) in [
+    boxes_640(&[
         (100u32, 80u32, 60u32),
         (300, 200, 90),
         (420, 100, 50),
         (200, 330, 70),
-    ] {
+    ])
+}
+
+/// Square 5 cm boxes `(u0, v0, side)` on a table 0.6 m below a D435 at 640 x 480.
+fn boxes_640(boxes: &[(u32, u32, u32)]) -> RgbdFrame {
+    let (w, h) = (640u32, 480u32);
+    let mut z = vec![0.6f32; (w * h) as usize];
+    for &(u0, v0, s) in boxes {
         for v in v0..v0 + s {
             for u in u0..u0 + s {
                 z[(v * w + u) as usize] = 0.55;
@@ -64,6 +69,34 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     c.bench_function("push/plan_no_distance_map/synthetic_640x480", |b| {
         b.iter(|| lean.plan(black_box(&f), Pixel::new(340.0, 240.0)).unwrap())
+    });
+    // The singulating push, and the same planner's pull of a box the image's top border cuts
+    // (its segment's flood fill, then the pull), and the flood fill alone.
+    let singulate = SingulatingPush::default();
+    let cut = boxes_640(&[(300, 200, 90), (280, 0, 80)]);
+    cut.support().unwrap();
+    c.bench_function("push/singulate/synthetic_640x480", |b| {
+        b.iter(|| {
+            singulate
+                .plan(black_box(&cut), Pixel::new(345.0, 245.0))
+                .unwrap()
+        })
+    });
+    c.bench_function("push/singulate_pull/synthetic_640x480", |b| {
+        b.iter(|| {
+            let p = singulate
+                .plan(black_box(&cut), Pixel::new(320.0, 40.0))
+                .unwrap();
+            assert!(p.start.v < 0.0);
+            p
+        })
+    });
+    c.bench_function("push/image_border_cut/synthetic_640x480", |b| {
+        b.iter(|| {
+            image_border_cut(black_box(&cut), Pixel::new(320.0, 40.0), 0.015, 0.005)
+                .unwrap()
+                .unwrap()
+        })
     });
     for (name, f) in dispick_benches::shared_frames() {
         // The support plane fit is cached per frame; the bench measures the push itself.

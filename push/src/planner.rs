@@ -415,22 +415,43 @@ impl PushPlanner for FreestPointPush {
             end = Pixel::new(start.u + eu * len, start.v + ev * len);
             end_camera_m = height_point(&end)?;
         }
-        Ok(PushPlan {
-            from,
-            start,
-            end,
-            freest,
-            start_camera_m,
-            end_camera_m,
-            push_height_m: p.push_height_m,
-            length_m: (end_camera_m - start_camera_m).norm(),
+        assemble(
+            frame,
+            (from, start, end),
+            (start_camera_m, end_camera_m),
+            p.push_height_m,
             safe,
-            freest_clearance_px: fs.clearance_px,
-            distance_map: p
-                .keep_distance_map
-                .then(|| DistanceMap::new(frame.width(), frame.height(), fs.distance))
-                .transpose()?
-                .map(Arc::new),
-        })
+            fs,
+            p.keep_distance_map,
+        )
     }
+}
+
+/// A push plan from its points, with the freest point and (when `keep_distance_map`) the
+/// distance map of `fs`.
+pub(crate) fn assemble(
+    frame: &RgbdFrame,
+    (from, start, end): (Pixel, Pixel, Pixel),
+    (start_camera_m, end_camera_m): (dispick_core::Point3<f64>, dispick_core::Point3<f64>),
+    push_height_m: f64,
+    safe: bool,
+    fs: FreeSpace,
+    keep_distance_map: bool,
+) -> Result<PushPlan, Error> {
+    Ok(PushPlan {
+        from,
+        start,
+        end,
+        freest: Pixel::new(fs.freest.0 as f64, fs.freest.1 as f64),
+        start_camera_m,
+        end_camera_m,
+        push_height_m,
+        length_m: (end_camera_m - start_camera_m).norm(),
+        safe,
+        freest_clearance_px: fs.clearance_px,
+        distance_map: keep_distance_map
+            .then(|| DistanceMap::new(frame.width(), frame.height(), fs.distance))
+            .transpose()?
+            .map(Arc::new),
+    })
 }

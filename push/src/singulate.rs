@@ -3,9 +3,8 @@
 //! centimetres into that corridor — not across the workspace.
 
 use crate::planner::{PushError, fingers_clear, free_space_with};
-use dispick_core::{DistanceMap, Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
+use dispick_core::{Error, Pixel, PushPlan, PushPlanner, RgbdFrame};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 /// Parameters of [`SingulatingPush`], all metric.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -240,23 +239,15 @@ impl SingulatingPush {
         };
         let start_camera_m = k.deproject(start.u, start.v, support_at(&start) - p.push_height_m)?;
         let end_camera_m = k.deproject(end.u, end.v, support_at(&end) - p.push_height_m)?;
-        Ok(PushPlan {
-            from,
-            start,
-            end,
-            freest: Pixel::new(fs.freest.0 as f64, fs.freest.1 as f64),
-            start_camera_m,
-            end_camera_m,
-            push_height_m: p.push_height_m,
-            length_m: (end_camera_m - start_camera_m).norm(),
-            safe: false,
-            freest_clearance_px: fs.clearance_px,
-            distance_map: p
-                .keep_distance_map
-                .then(|| DistanceMap::new(w, h, fs.distance))
-                .transpose()?
-                .map(Arc::new),
-        })
+        crate::planner::assemble(
+            frame,
+            (from, start, end),
+            (start_camera_m, end_camera_m),
+            p.push_height_m,
+            false,
+            fs,
+            p.keep_distance_map,
+        )
     }
 }
 
@@ -451,23 +442,15 @@ impl PushPlanner for SingulatingPush {
         };
         let start_camera_m = height_point(&start)?;
         let end_camera_m = height_point(&end)?;
-        Ok(PushPlan {
-            from,
-            start,
-            end,
-            freest: Pixel::new(fs.freest.0 as f64, fs.freest.1 as f64),
-            start_camera_m,
-            end_camera_m,
-            push_height_m: p.push_height_m,
-            length_m: (end_camera_m - start_camera_m).norm(),
+        crate::planner::assemble(
+            frame,
+            (from, start, end),
+            (start_camera_m, end_camera_m),
+            p.push_height_m,
             safe,
-            freest_clearance_px: fs.clearance_px,
-            distance_map: p
-                .keep_distance_map
-                .then(|| DistanceMap::new(frame.width(), frame.height(), fs.distance))
-                .transpose()?
-                .map(Arc::new),
-        })
+            fs,
+            p.keep_distance_map,
+        )
     }
 }
 
