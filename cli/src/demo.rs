@@ -88,6 +88,7 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
     let t0 = std::time::Instant::now();
     let records = run_heap(&mut picker, &setup, &labels, |s| {
         let r = s.record;
+        let (frame_w, frame_h) = (s.frame.width() as f64, s.frame.height() as f64);
         let what = match s.decision {
             Decision::Grasp(g) => format!(
                 "grasp at ({:.0}, {:.0}) {:.0} deg, GDI {:.0} GDI+ {:.0} -> {}",
@@ -111,7 +112,17 @@ pub fn run(a: &DemoArgs) -> Result<serde_json::Value, String> {
                 p.end.u,
                 p.end.v,
                 p.length_m,
-                if p.safe { "" } else { " (no gap found)" },
+                if p.safe {
+                    ""
+                } else if p.start.u < 0.0
+                    || p.start.v < 0.0
+                    || p.start.u >= frame_w
+                    || p.start.v >= frame_h
+                {
+                    " (from past the image border)"
+                } else {
+                    " (no gap found)"
+                },
                 if r.success {
                     "moved objects"
                 } else {
