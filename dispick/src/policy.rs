@@ -108,7 +108,7 @@ impl PolicyParams {
     /// and three pushes in a row, and
     /// in a sparse scene a grasp only when its footprints are free (a push otherwise), and an
     /// object the image border cuts pulled into view before a grasp within 5 cm of the border
-    /// (`pull_border_cut`: GS 96.1 / 95.9 → 96.9 / 96.5 % at the development seeds 101 / 102,
+    /// (`pull_border_cut`: GS 96.2 / 95.9 → 96.9 / 96.5 % at the development seeds 101 / 102,
     /// docs/EXPERIMENTS.md). Why:
     /// grasps chosen in sparse scenes with a blocked footprint succeeded 5 of 22 times under
     /// the paper's rule (docs/EXPERIMENTS.md); and over the logged
