@@ -1,7 +1,10 @@
 //! `image_border_cut`: which objects run off the camera's view.
 
-use dispick_core::{Background, CameraIntrinsics, DepthImage, Pixel, RgbImage, RgbdFrame};
-use dispick_push::{ImageSide, image_border_cut};
+use dispick_core::{
+    Background, CameraIntrinsics, DepthImage, Pixel, PushPlanner, RgbImage, RgbdFrame,
+};
+use dispick_push::{ImageSide, SingulatingPush, image_border_cut};
+use proptest::prelude::*;
 
 /// A 0.6 m top-down 200 x 150 view with boxes (u0, v0, u1, v1, height m).
 fn frame(boxes: &[(u32, u32, u32, u32, f32)]) -> RgbdFrame {
@@ -101,4 +104,58 @@ fn a_wall_along_the_border_is_not_an_object_to_pull() {
     let g = frame(&[(40, 0, 70, 20, 0.04), (70, 0, 100, 20, 0.08)]);
     let cut = image_border_cut(&g, Pixel::new(55.0, 10.0), 0.015, 0.005).unwrap();
     assert_eq!(cut.map(|c| c.span), Some((40, 69)));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// Random boxes: the test never panics, a cut it reports touches that border along its
+    /// span, and the singulating push from a cut object starts past that border and ends inside
+    /// the image.
+    #[test]
+    fn a_reported_cut_touches_its_border_and_the_pull_comes_in_from_past_it(
+        side in 0u32..4,
+        first in (20u32..120, 8u32..40, 8u32..40, 0.02f32..0.2),
+        boxes in prop::collection::vec((0u32..190, 0u32..140, 4u32..60, 4u32..60, 0.02f32..0.2), 0..5),
+    ) {
+        // The first box runs off a border; the others lie anywhere (touching it or not).
+        let (a, len, reach, z) = first;
+        let cut_box = match side {
+            0 => (a, 0, a + len, reach, z),
+            1 => (a, 150 - reach, a + len, 150, z),
+            2 => (0, a.min(100), reach, a.min(100) + len, z),
+            _ => (200 - reach, a.min(100), 200, a.min(100) + len, z),
+        };
+        let mut bx = vec![cut_box];
+        bx.extend(
+            boxes
+                .iter()
+                .map(|&(u, v, w, h, z)| (u, v, (u + w).min(200), (v + h).min(150), z)),
+        );
+        let from = (
+            0.5 * (cut_box.0 + cut_box.2) as f64,
+            0.5 * (cut_box.1 + cut_box.3) as f64,
+        );
+        let f = frame(&bx);
+        let at = Pixel::new(from.0, from.1);
+        let Some(cut) = image_border_cut(&f, at, 0.015, 0.005).unwrap() else {
+            return Ok(());
+        };
+        let (w, h) = (f.width(), f.height());
+        let d = f.depth();
+        let (lo, hi) = cut.span;
+        prop_assert!(lo <= hi && cut.reach_px >= 1 && cut.pixels >= 3);
+        let on_border = |t: u32| match cut.side {
+            ImageSide::Top => d.at(t, 0) < 0.585,
+            ImageSide::Bottom => d.at(t, h - 1) < 0.585,
+            ImageSide::Left => d.at(0, t) < 0.585,
+            ImageSide::Right => d.at(w - 1, t) < 0.585,
+        };
+        prop_assert!(on_border(lo) && on_border(hi));
+        let plan = SingulatingPush::default().plan(&f, at).unwrap();
+        let outside = plan.start.u < 0.0 || plan.start.v < 0.0
+            || plan.start.u > (w - 1) as f64 || plan.start.v > (h - 1) as f64;
+        prop_assert!(outside && !plan.safe, "{plan:?}");
+        prop_assert!(plan.end.to_index(w, h).is_some(), "{plan:?}");
+        prop_assert!(plan.length_m.is_finite() && plan.start_camera_m.z.is_finite());
+    }
 }
