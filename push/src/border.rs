@@ -157,11 +157,9 @@ pub fn image_border_cut(
             }
         }
     }
-    let (s, &(count, lo, hi)) = touch
-        .iter()
-        .enumerate()
-        .max_by_key(|&(i, t)| (t.0, std::cmp::Reverse(i)))
-        .expect("four sides");
+    // The side touched along the most pixels (the first of equals).
+    let s = (1..4).fold(0, |b, i| if touch[i].0 > touch[b].0 { i } else { b });
+    let (count, lo, hi) = touch[s];
     if count < MIN_BORDER_PIXELS {
         return Ok(None);
     }
