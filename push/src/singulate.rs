@@ -32,6 +32,12 @@ pub struct SingulateParams {
     pub push_height_m: f64,
     /// Pushes end at least this far inside the workspace, metres.
     pub workspace_margin_m: f64,
+    /// The closed fingers may go down up to this far outside the workspace (metres; 0 = only
+    /// inside it), where the camera sees bare support at the support's level and nothing but
+    /// bare support lies between there and the workspace: an object lying across the
+    /// workspace's edge is pushed back in from beyond it. A bin wall, or a floor below the
+    /// support, is not bare support, so no start lies past either.
+    pub outside_start_m: f64,
     /// Keep the free-space distance map in the plan (for pictures).
     pub keep_distance_map: bool,
     /// An object whose depth segment reaches the image border ([`crate::image_border_cut`]) is
@@ -55,6 +61,10 @@ fn default_border_pull_inside() -> f64 {
     0.06
 }
 
+fn default_outside_start() -> f64 {
+    0.10
+}
+
 fn default_border_step() -> f64 {
     0.005
 }
@@ -75,6 +85,7 @@ impl Default for SingulateParams {
             palm_height_m: 0.05,
             push_height_m: 0.02,
             workspace_margin_m: 0.03,
+            outside_start_m: default_outside_start(),
             keep_distance_map: true,
             border_pull_behind_m: default_border_pull_behind(),
             border_pull_inside_m: default_border_pull_inside(),
@@ -108,6 +119,7 @@ impl SingulateParams {
             ("palm_height_m", self.palm_height_m),
             ("push_height_m", self.push_height_m),
             ("workspace_margin_m", self.workspace_margin_m),
+            ("outside_start_m", self.outside_start_m),
             ("border_pull_behind_m", self.border_pull_behind_m),
             ("border_pull_inside_m", self.border_pull_inside_m),
         ] {
@@ -308,6 +320,17 @@ impl PushPlanner for SingulatingPush {
                     .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv))
         };
         let free_at = |u: f64, v: f64| height(u, v).abs() <= p.free_tolerance_m as f32;
+        // Outside the workspace but within `outside_start_m` of it, on bare support the camera
+        // sees.
+        let out_px = to_px(p.outside_start_m);
+        let near_outside = |u: f64, v: f64| {
+            out_px > 0.0
+                && u >= bounds.u0 as f64 - out_px
+                && v >= bounds.v0 as f64 - out_px
+                && u < bounds.u1 as f64 + out_px
+                && v < bounds.v1 as f64 + out_px
+                && free_at(u, v)
+        };
         let edt = |u: f64, v: f64| -> f64 {
             Pixel::new(u, v)
                 .to_index(w, h)
@@ -323,7 +346,7 @@ impl PushPlanner for SingulatingPush {
         let palm_limit = (p.push_height_m + p.palm_height_m - 0.005) as f32;
         // The closed fingers at (u, v) reach push height, and the palm across `dir` clears.
         let start_fits = |u: f64, v: f64, dir: (f64, f64)| -> bool {
-            if !inside(u, v) {
+            if !(inside(u, v) || near_outside(u, v)) {
                 return false;
             }
             let perp = (-dir.1, dir.0);
@@ -359,12 +382,20 @@ impl PushPlanner for SingulatingPush {
             }) else {
                 continue;
             };
-            // Start: the first place behind the back edge where the fingers fit.
+            // Start: the first place behind the back edge where the fingers fit. Outside the
+            // workspace, the way in from there to the back edge must be bare support as well
+            // (below the fingertips, depth known): no wall or unseen step is swept through.
+            let way_in_clear = |t: f64| {
+                (back.ceil() as i64..t.floor() as i64).all(|s| {
+                    let (u, v) = at(-(s as f64));
+                    inside(u, v) || height(u, v) < tip_limit
+                })
+            };
             let start = (0..=behind_px)
                 .map(|t| back + finger + t as f64)
                 .find(|&t| {
                     let (u, v) = at(-t);
-                    start_fits(u, v, dir)
+                    start_fits(u, v, dir) && (inside(u, v) || way_in_clear(t))
                 });
             // Front edge, then the free corridor ahead of it.
             let Some(front) = (1..=extent_px).map(|t| t as f64).find(|&t| {
@@ -397,6 +428,34 @@ impl PushPlanner for SingulatingPush {
                 travel,
             });
         }
+        // The target runs on past the workspace's edge (object pixels all the way from the
+        // origin to beyond it): it goes back in, within 30 degrees of that edge's inward
+        // normal, when such a direction has a start outside.
+        if out_px > 0.0
+            && let Some(n) = [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)]
+                .into_iter()
+                .find(|&(du, dv): &(f64, f64)| {
+                    (1..=extent_px)
+                        .map(|t| (from.u + t as f64 * du, from.v + t as f64 * dv))
+                        .take_while(|&(u, v)| !free_at(u, v))
+                        .any(|(u, v)| {
+                            u < bounds.u0 as f64
+                                || v < bounds.v0 as f64
+                                || u >= bounds.u1 as f64
+                                || v >= bounds.v1 as f64
+                        })
+                })
+        {
+            let back_in = |c: &Candidate| {
+                c.start.is_some_and(|t| {
+                    let (u, v) = (from.u - t * c.dir.0, from.v - t * c.dir.1);
+                    !inside(u, v)
+                }) && -(c.dir.0 * n.0 + c.dir.1 * n.1) >= 0.866
+            };
+            if options.iter().any(back_in) {
+                options.retain(back_in);
+            }
+        }
         // Best: a safe start, then the longest corridor (capped at the push distance), then the
         // nearest front edge (nothing touching the target ahead: the target leaves its
         // neighbours instead of pushing them along), then the shortest way behind it; ties keep
@@ -428,7 +487,17 @@ impl PushPlanner for SingulatingPush {
         let start = Pixel::new(from.u - start_t * best.dir.0, from.v - start_t * best.dir.1);
         let mut len = push_len;
         let end_at = |l: f64| Pixel::new(start.u + l * best.dir.0, start.v + l * best.dir.1);
-        while len > 0.0 && !inside(end_at(len).u, end_at(len).v) {
+        // A push back in from outside the workspace ends with the fingers inside it (the
+        // margin's job, keeping the target off the edge, is done: the target lies ahead of
+        // the fingers, farther in).
+        let from_outside = !inside(start.u, start.v);
+        let ends_well = |e: Pixel| {
+            inside(e.u, e.v)
+                || (from_outside
+                    && e.to_index(w, h)
+                        .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv)))
+        };
+        while len > 0.0 && !ends_well(end_at(len)) {
             len -= 1.0;
         }
         let end = end_at(len.max(0.0));
@@ -530,6 +599,73 @@ mod tests {
         let ws =
             dispick_core::Workspace::Rect(dispick_core::PixelRect::new(10, 10, 290, 290).unwrap());
         f.with_workspace(ws).unwrap()
+    }
+
+    /// `scene` with a workspace rectangle and, optionally, a wall 10 cm high just outside it.
+    fn scene_in_workspace(
+        boxes: &[(u32, u32, u32, u32)],
+        ws: dispick_core::PixelRect,
+        wall: Option<(u32, u32, u32, u32)>,
+    ) -> RgbdFrame {
+        let f = scene(boxes);
+        let (w, h) = (f.width(), f.height());
+        let mut z: Vec<f32> = (0..h)
+            .flat_map(|v| (0..w).map(move |u| (u, v)))
+            .map(|(u, v)| f.depth().at(u, v))
+            .collect();
+        if let Some((u0, v0, u1, v1)) = wall {
+            for v in v0..v1 {
+                for u in u0..u1 {
+                    z[(v * w + u) as usize] = 0.5;
+                }
+            }
+        }
+        RgbdFrame::new(
+            RgbImage::new(w, h),
+            DepthImage::from_metres(w, h, z).unwrap(),
+            *f.intrinsics(),
+        )
+        .unwrap()
+        .with_background(Background::Constant(0.6))
+        .unwrap()
+        .with_workspace(dispick_core::Workspace::Rect(ws))
+        .unwrap()
+    }
+
+    #[test]
+    fn an_object_across_the_workspace_edge_is_pushed_back_in_from_beyond_it() {
+        // Workspace u in [100, 250); a box u 85..115 (mostly outside, 4 cm high), the only
+        // object. From the pixels the workspace holds of it, the push starts on the bare table
+        // outside the workspace and ends inside it.
+        let ws = dispick_core::PixelRect::new(100, 50, 250, 250).unwrap();
+        let f = scene_in_workspace(&[(85, 140, 115, 160)], ws, None);
+        let plan = SingulatingPush::default()
+            .plan(&f, Pixel::new(108.0, 150.0))
+            .unwrap();
+        let show = format!("{:?} -> {:?}, safe {}", plan.start, plan.end, plan.safe);
+        assert!(plan.safe && plan.start.u < 85.0, "{show}");
+        assert!(
+            plan.end.u >= 100.0 && plan.end.u > plan.start.u + 30.0,
+            "{show}"
+        );
+        // Only inside the workspace: no safe push (the target cannot be driven in from inside).
+        let inside_only = SingulatingPush::new(SingulateParams {
+            outside_start_m: 0.0,
+            ..Default::default()
+        })
+        .unwrap()
+        .plan(&f, Pixel::new(108.0, 150.0))
+        .unwrap();
+        assert!(
+            !inside_only.safe || inside_only.start.u >= 100.0,
+            "{inside_only:?}"
+        );
+        // A wall along the workspace's edge (a bin): no start past it.
+        let walled = scene_in_workspace(&[(85, 140, 115, 160)], ws, Some((70, 50, 80, 250)));
+        let plan = SingulatingPush::default()
+            .plan(&walled, Pixel::new(108.0, 150.0))
+            .unwrap();
+        assert!(plan.start.u >= 80.0, "{:?} -> {:?}", plan.start, plan.end);
     }
 
     #[test]

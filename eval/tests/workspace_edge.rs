@@ -1,0 +1,64 @@
+//! An object whose centre lies past the workspace's edge (the camera sees it whole, the planner
+//! plans on the workspace only): Disperse+Grasp+ pushes it back in from beyond the edge, then
+//! grasps it. Before session 19 the pushes started inside the workspace, moved nothing, and
+//! the heap ended with the object on the table.
+
+use dispick::core::{Decision, Isometry3, Policy, Vector3};
+use dispick::{Picker, Reason, Variant};
+use dispick_eval::{HeapSetup, Protocol, default_library};
+use dispick_sim::{PileParams, SimConfig, Simulation};
+
+#[test]
+fn an_object_past_the_workspace_edge_is_pushed_back_in_then_grasped() {
+    let setup = HeapSetup {
+        protocol: Protocol::Singles,
+        ..HeapSetup::default()
+    };
+    let base: SimConfig = setup.sim.clone();
+    let half = base.scene.workspace_half_m;
+    let pile = PileParams {
+        kinds: Some(vec!["tennis_ball".into()]),
+        count_min: 1,
+        count_max: 1,
+        ..base.pile.clone()
+    };
+    let mut sim =
+        Simulation::with_shared_library(SimConfig { pile, ..base }, default_library()).unwrap();
+    sim.new_heap(0, 0).unwrap();
+    let id = sim.scene().object_ids()[0];
+    // The ball (6.5 cm across) 1.6 cm past the workspace's edge in x: a sliver of it inside.
+    let x0 = half + 0.016;
+    let pose = Isometry3::new(Vector3::new(x0, 0.02, 0.0327), Vector3::zeros());
+    sim.scene_mut().set_object_pose(id, pose).unwrap();
+    let mut picker = Picker::variant(Variant::DisperseGraspPlus, 7).unwrap();
+    let frame = sim.observe().unwrap();
+    let (d, t) = picker.decide_traced(&frame).unwrap();
+    let Decision::Push(plan) = &d else {
+        panic!("expected a push, got {d:?} ({:?})", t.reason);
+    };
+    assert_eq!(t.reason, Reason::NoCandidate);
+    // The fingers go down on the table beyond the ball, outside the workspace, and push in.
+    let ws = frame
+        .workspace()
+        .and_then(|w| w.bounds(frame.width(), frame.height()));
+    let ws = ws.expect("the simulator's frames carry the workspace");
+    assert!(
+        plan.start.u >= f64::from(ws.u1),
+        "{:?} vs {ws:?}",
+        plan.start
+    );
+    assert!(plan.end.u < plan.start.u, "{plan:?}");
+    let out = sim.push(plan).unwrap();
+    assert!(!out.blocked && out.lost.is_empty(), "{out:?}");
+    assert!(!out.moved.is_empty(), "{out:?}");
+    picker.report(&dispick::core::Outcome::from(&out));
+    let x = sim.scene().object_pose(id).unwrap().translation.x;
+    assert!(x < half, "still at x = {x}");
+    let frame = sim.observe().unwrap();
+    let (d, t) = picker.decide_traced(&frame).unwrap();
+    let Decision::Grasp(c) = &d else {
+        panic!("expected a grasp, got {d:?} ({:?})", t.reason);
+    };
+    let g = sim.grasp(c).unwrap();
+    assert!(g.success, "{:?}", g.cause);
+}
