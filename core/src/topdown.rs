@@ -1707,6 +1707,7 @@ mod tests {
             point_camera_m: vf.intrinsics().deproject(c.u, c.v, z).unwrap(),
             cluster: 0,
             grasp_depth_m: None,
+            second_object_share: None,
         };
         let (real, pose) = view.map_grasp(&cand, frame.intrinsics()).unwrap();
         // Back on the box top centre (4 cm above the table, on the optical axis).

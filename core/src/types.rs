@@ -53,6 +53,12 @@ pub struct GraspCandidate {
     /// default grasp depth.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp_depth_m: Option<f64>,
+    /// Share of the surface the plates close over (the opening by the plate width, above
+    /// fingertip level) that belongs to a second depth-connected segment — most often another
+    /// object the plates would close on too — when the planner measured it (the GDI planner's
+    /// fitted screen with its one-object rule on); `None` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_object_share: Option<f64>,
 }
 
 impl GraspCandidate {
@@ -98,6 +104,7 @@ impl GraspCandidate {
             point_camera_m,
             cluster: 0,
             grasp_depth_m: None,
+            second_object_share: None,
         })
     }
 

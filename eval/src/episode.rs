@@ -281,6 +281,7 @@ fn try_heap<P: Policy + 'static>(
                 rec.gdi_plus = Some(c.gdi_plus);
                 rec.opening_m = Some(c.opening_m);
                 rec.grasp_depth_m = c.grasp_depth_m;
+                rec.second_object_share = c.second_object_share;
                 rec.centre_px = Some([c.center.u, c.center.v]);
                 rec.angle_deg = Some(c.angle_rad.to_degrees().rem_euclid(180.0));
                 rec.com_offset_m = target_id.and_then(|id| com_offset(&sim, c, id));

@@ -1302,7 +1302,8 @@ fn segment_rules(
     if f.max_other_segment > 0.0 {
         let depth = frame.depth();
         let (w, h) = (i64::from(frame.width()), i64::from(frame.height()));
-        passing_late(ranked, usize::MAX, |Ranked { cand: c, .. }| {
+        for r in ranked.iter_mut().take_while(|r| r.passes) {
+            let c = &r.cand;
             // The region the plates close over: the opening by the plate width, where a
             // surface lies above fingertip level.
             let z_tip = (c.depth_m + c.grasp_depth_m.unwrap_or(f.grasp_depth_m)) as f32;
@@ -1312,7 +1313,12 @@ fn segment_rules(
             let px = band_pixels(c, nt, nw, (w, h))
                 .filter(|&(u, v)| depth.at_i(u, v) < z_tip)
                 .map(|(u, v)| (v * w + u) as usize);
-            segments.second_share(px) > f.max_other_segment
+            r.cand.second_object_share = Some(segments.second_share(px));
+        }
+        passing_late(ranked, usize::MAX, |r| {
+            r.cand
+                .second_object_share
+                .is_some_and(|s| s > f.max_other_segment)
         });
     }
     if f.max_on_top > 0.0 {
