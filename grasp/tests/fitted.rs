@@ -756,6 +756,14 @@ fn plates_close_on_one_object_first() {
         .unwrap();
     assert!(!across_both(&on[0]), "{:?}", on[0]);
     assert!(on.iter().any(across_both), "ranked later, not dropped");
+    // The measured share travels with each passing candidate: above the rule's threshold
+    // across both blocks, below it on the best grasp (which grazes the lower block); not
+    // measured with the rule off.
+    let share = |c: &GraspCandidate| c.second_object_share.expect("measured");
+    let both = on.iter().find(|c| across_both(c)).unwrap();
+    assert!(share(both) > 0.15, "{both:?}");
+    assert!(share(&on[0]) <= 0.15, "{:?}", on[0]);
+    assert!(off.iter().all(|c| c.second_object_share.is_none()));
 }
 
 /// A `len` × `wid` pixel bar of height `height` centred at (`cu`, `cv`), its long axis at
