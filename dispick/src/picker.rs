@@ -681,6 +681,18 @@ impl Picker {
         {
             (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::BorderCut, i);
         }
+        // A grasp that would close on two objects: push them apart first.
+        if let Choice::Grasp(i) = choice
+            && self.params.disperse
+            && self.consecutive_pushes == 0
+            && let (Some(t), Some(share)) = (
+                self.params.push_two_objects,
+                candidates[i].second_object_share,
+            )
+            && share > t
+        {
+            (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::TwoObjects, i);
+        }
         self.pending_grasp = None;
         let (mut decision, mut chosen) = match choice {
             Choice::Done => (Decision::Done, None),
@@ -696,7 +708,7 @@ impl Picker {
                 // with no candidate, the centre of each object region, largest first.
                 let origins: Vec<(Option<usize>, Result<Pixel>)> = match from {
                     // The pull is for that object only.
-                    Some(i0) if reason == Reason::BorderCut => {
+                    Some(i0) if matches!(reason, Reason::BorderCut | Reason::TwoObjects) => {
                         vec![(Some(i0), Ok(candidates[i0].center))]
                     }
                     Some(i0) => {

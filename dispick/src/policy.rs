@@ -49,8 +49,8 @@ pub struct PolicyParams {
     /// of grasping the best whatever it touches (false = the paper's rule).
     #[serde(default)]
     pub sparse_needs_clear: bool,
-    /// After this many consecutive pushes, grasp the best candidate instead of pushing again
-    /// (0 = no cap, the paper's rule).
+    /// After this many consecutive pushes, grasp the best candidate instead of pushing again,
+    /// or stop when there is none (0 = no cap, the paper's rule).
     #[serde(default)]
     pub max_consecutive_pushes: usize,
     /// With the clutter rule: when the chosen grasp's object reaches the image border (its
@@ -71,6 +71,14 @@ pub struct PolicyParams {
     /// costs about three quarters of a grasp's robot time (docs/EXPERIMENTS.md).
     #[serde(default = "default_pull_border_within")]
     pub pull_border_within_m: f64,
+    /// With the clutter rule: when the chosen grasp's plates would close on a second object —
+    /// more than this share of the surface between them belongs to another depth-connected
+    /// segment ([`dispick_core::GraspCandidate::second_object_share`], measured by the GDI
+    /// planner's fitted screen) — push that object apart from its neighbour first
+    /// ([`Reason::TwoObjects`]), once, not right after another push (`None` = off, the
+    /// paper's rule).
+    #[serde(default)]
+    pub push_two_objects: Option<f64>,
 }
 
 fn default_pull_border_within() -> f64 {
@@ -94,6 +102,7 @@ impl Default for PolicyParams {
             max_consecutive_pushes: 0,
             pull_border_cut: false,
             pull_border_within_m: default_pull_border_within(),
+            push_two_objects: None,
         }
     }
 }
@@ -123,6 +132,7 @@ impl PolicyParams {
             sparse_needs_clear: true,
             max_consecutive_pushes: 3,
             pull_border_cut: true,
+            push_two_objects: Some(0.05),
             ..Default::default()
         }
     }
@@ -160,6 +170,14 @@ impl PolicyParams {
             return Err(ParamError::new(
                 "repeat_angle_deg",
                 format!("must be in [0, 90] degrees, got {a}"),
+            ));
+        }
+        if let Some(t) = self.push_two_objects
+            && !(t.is_finite() && (0.0..=1.0).contains(&t))
+        {
+            return Err(ParamError::new(
+                "push_two_objects",
+                format!("must be a share in [0, 1], got {t}"),
             ));
         }
         if let Some(g) = self.clear_gdi
@@ -204,11 +222,15 @@ pub enum Reason {
     PushUnplannable,
     /// Sparse scene, but every top candidate's finger footprints touch something: push.
     SparseBlocked,
-    /// The last pushes reached `max_consecutive_pushes`: grasp the best candidate.
+    /// The last pushes reached `max_consecutive_pushes`: grasp the best candidate (or stop
+    /// when there is none).
     PushCap,
     /// The chosen grasp's object runs off the image: push it into view first
     /// (`pull_border_cut`).
     BorderCut,
+    /// The chosen grasp would close on a second object: push them apart first
+    /// (`push_two_objects`).
+    TwoObjects,
 }
 
 /// What the rule decided.
@@ -279,9 +301,14 @@ pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
         return (Choice::Done, Reason::Empty);
     }
     let idle = p.max_idle_pushes > 0 && x.idle_pushes >= p.max_idle_pushes;
+    let capped = p.max_consecutive_pushes > 0 && x.consecutive_pushes >= p.max_consecutive_pushes;
     if x.n_candidates == 0 {
-        return if p.disperse && !idle {
+        return if p.disperse && !idle && !capped {
             (Choice::Push(None), Reason::NoCandidate)
+        } else if p.disperse && !idle {
+            // Pushes that move the object without ever making it graspable (to and fro along
+            // an edge it lies across): stop.
+            (Choice::Done, Reason::PushCap)
         } else if p.disperse {
             // Pushes that move nothing and nothing to grasp: stop instead of pushing forever.
             (Choice::Done, Reason::IdlePushes)
@@ -295,7 +322,7 @@ pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
     if idle {
         return (Choice::Grasp(0), Reason::IdlePushes);
     }
-    if p.max_consecutive_pushes > 0 && x.consecutive_pushes >= p.max_consecutive_pushes {
+    if capped {
         return (Choice::Grasp(0), Reason::PushCap);
     }
     if x.consecutive_failures >= p.max_consecutive_failures {
@@ -472,6 +499,17 @@ mod tests {
                 }
             ),
             (Choice::Done, Reason::IdlePushes)
+        );
+        // Nothing to grasp after three pushes in a row that moved something: stop.
+        assert_eq!(
+            choose_with(
+                &q,
+                &RuleInput {
+                    consecutive_pushes: 3,
+                    ..nothing
+                }
+            ),
+            (Choice::Done, Reason::PushCap)
         );
         // The paper's rule ignores all of it.
         assert_eq!(

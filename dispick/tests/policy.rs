@@ -48,6 +48,20 @@ impl GraspPlanner for Fixed {
     }
 }
 
+/// Candidates at fixed pixels whose plates would close on a second object over the given share.
+struct Shared(Vec<(Pixel, f64)>);
+
+impl GraspPlanner for Shared {
+    fn plan(&self, frame: &RgbdFrame, ctx: &PlanContext) -> Result<Vec<GraspCandidate>> {
+        let at: Vec<Pixel> = self.0.iter().map(|c| c.0).collect();
+        let mut out = Fixed(at).plan(frame, ctx)?;
+        for (c, &(_, share)) in out.iter_mut().zip(&self.0) {
+            c.second_object_share = Some(share);
+        }
+        Ok(out)
+    }
+}
+
 /// An estimator counting its calls.
 struct CountingK(Arc<AtomicUsize>);
 
@@ -630,4 +644,73 @@ fn a_grasp_near_the_image_border_on_a_cut_object_becomes_a_pull_into_view() {
         .validate()
         .is_err()
     );
+}
+
+#[test]
+fn a_grasp_that_would_close_on_two_objects_pushes_them_apart_first() {
+    // 1 px = 5 mm: two boxes side by side, the chosen grasp on the left one.
+    let frame = boxes(&[(40, 40, 60, 60), (60, 44, 70, 56)]);
+    let two = PolicyParams {
+        t_global: 3.0,
+        t_local: 3.0,
+        push_two_objects: Some(0.05),
+        ..Default::default()
+    };
+    let make = |p: PolicyParams, share: f64| {
+        Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 2.0,
+                hot: None,
+            })
+            .grasp_planner(Shared(vec![(Pixel::new(50.0, 50.0), share)]))
+            .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+            .push_planner(dispick::push::SingulatingPush::default())
+            .policy(p)
+            .build()
+            .unwrap()
+    };
+    let mut pk = make(two, 0.2);
+    let (d, t) = pk.decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::TwoObjects);
+    let Decision::Push(plan) = d else {
+        panic!("{d:?}")
+    };
+    // From the chosen grasp's object.
+    assert_eq!((plan.from.u, plan.from.v), (50.0, 50.0), "{plan:?}");
+    // Once: right after that push, the grasp.
+    dispick::core::Policy::report(&mut pk, &Outcome::Pushed { moved: true });
+    let (d, t) = pk.decide_traced(&frame).unwrap();
+    assert!(matches!(d, Decision::Grasp(_)), "{d:?} {:?}", t.reason);
+    // A share at or below the threshold, the rule off (the paper's rule), or grasp-only: grasp.
+    for (p, share) in [
+        (two, 0.05),
+        (
+            PolicyParams {
+                push_two_objects: None,
+                ..two
+            },
+            0.9,
+        ),
+        (
+            PolicyParams {
+                disperse: false,
+                ..two
+            },
+            0.9,
+        ),
+    ] {
+        let (d, t) = make(p, share).decide_traced(&frame).unwrap();
+        assert!(
+            matches!(d, Decision::Grasp(_)),
+            "{share}: {d:?} {:?}",
+            t.reason
+        );
+    }
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let p = PolicyParams {
+            push_two_objects: Some(bad),
+            ..two
+        };
+        assert!(p.validate().is_err(), "{bad}");
+    }
 }
