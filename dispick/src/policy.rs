@@ -118,7 +118,11 @@ impl PolicyParams {
     /// in a sparse scene a grasp only when its footprints are free (a push otherwise), and an
     /// object the image border cuts pulled into view before a grasp within 5 cm of the border
     /// (`pull_border_cut`: GS 96.2 / 95.9 → 96.9 / 96.5 % at the development seeds 101 / 102,
-    /// docs/EXPERIMENTS.md). Why:
+    /// docs/EXPERIMENTS.md), and two objects a grasp would close on pushed apart first when
+    /// more than a tenth of the surface between the plates lies on the second
+    /// (`push_two_objects`: multi-picks 21 / 25 → 18 / 21 at 101 / 102; such grasps lifted two
+    /// objects 29 % of the time above 0.10 and 10 % at 0.05–0.10, against 0.9 % for the
+    /// others). Why:
     /// grasps chosen in sparse scenes with a blocked footprint succeeded 5 of 22 times under
     /// the paper's rule (docs/EXPERIMENTS.md); and over the logged
     /// attempts the colour-only local clutter does not predict a failure (ROC AUC 0.41–0.43,
@@ -132,7 +136,7 @@ impl PolicyParams {
             sparse_needs_clear: true,
             max_consecutive_pushes: 3,
             pull_border_cut: true,
-            push_two_objects: Some(0.05),
+            push_two_objects: Some(0.10),
             ..Default::default()
         }
     }
