@@ -2,26 +2,12 @@
 
 use dispick::core::{Decision, Isometry3, Policy, Vector3};
 use dispick::{Picker, Reason, Variant};
-use dispick_eval::{HeapSetup, Protocol, default_library};
-use dispick_sim::{PileParams, SimConfig, Simulation};
+
+mod common;
 
 #[test]
 fn an_object_past_the_image_border_is_pulled_into_view_then_grasped() {
-    let setup = HeapSetup {
-        protocol: Protocol::Singles,
-        ..HeapSetup::default()
-    };
-    let base: SimConfig = setup.sim.clone();
-    let pile = PileParams {
-        kinds: Some(vec!["wood_block".into()]),
-        count_min: 1,
-        count_max: 1,
-        ..base.pile.clone()
-    };
-    let mut sim =
-        Simulation::with_shared_library(SimConfig { pile, ..base }, default_library()).unwrap();
-    sim.new_heap(0, 0).unwrap();
-    let id = sim.scene().object_ids()[0];
+    let (mut sim, id) = common::one_object("wood_block");
     // The 8.5 x 8.5 x 20 cm block lying along x, its centre 0.255 m out in y: at 0.7 m the image
     // reaches 0.273 m, so the camera sees a 6 cm strip of it.
     let lying = Vector3::y() * std::f64::consts::FRAC_PI_2;

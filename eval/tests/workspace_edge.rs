@@ -5,27 +5,14 @@
 
 use dispick::core::{Decision, Isometry3, Policy, Vector3};
 use dispick::{Picker, Reason, Variant};
-use dispick_eval::{HeapSetup, Protocol, default_library};
-use dispick_sim::{PileParams, SimConfig, Simulation};
+use dispick_eval::HeapSetup;
+
+mod common;
 
 #[test]
 fn an_object_past_the_workspace_edge_is_pushed_back_in_then_grasped() {
-    let setup = HeapSetup {
-        protocol: Protocol::Singles,
-        ..HeapSetup::default()
-    };
-    let base: SimConfig = setup.sim.clone();
-    let half = base.scene.workspace_half_m;
-    let pile = PileParams {
-        kinds: Some(vec!["tennis_ball".into()]),
-        count_min: 1,
-        count_max: 1,
-        ..base.pile.clone()
-    };
-    let mut sim =
-        Simulation::with_shared_library(SimConfig { pile, ..base }, default_library()).unwrap();
-    sim.new_heap(0, 0).unwrap();
-    let id = sim.scene().object_ids()[0];
+    let (mut sim, id) = common::one_object("tennis_ball");
+    let half = HeapSetup::default().sim.scene.workspace_half_m;
     // The ball (6.5 cm across) 1.6 cm past the workspace's edge in x: a sliver of it inside.
     let x0 = half + 0.016;
     let pose = Isometry3::new(Vector3::new(x0, 0.02, 0.0327), Vector3::zeros());

@@ -528,15 +528,16 @@ mod tests {
     use super::*;
     use dispick_core::{Background, CameraIntrinsics, DepthImage, RgbImage};
 
-    /// A 0.6 m top-down view (1 px ≈ 2 mm) with boxes 4 cm high at the given pixel squares.
-    fn scene(boxes: &[(u32, u32, u32, u32)]) -> RgbdFrame {
+    /// A 0.6 m top-down view (1 px ≈ 2 mm) with blocks of the given tops (camera depth) at the
+    /// given pixel rectangles, on the table at 0.6 m.
+    fn height_field(blocks: &[((u32, u32, u32, u32), f32)]) -> RgbdFrame {
         let (w, h) = (300u32, 300u32);
         let k = CameraIntrinsics::new(300.0, 300.0, 149.5, 149.5, w, h).unwrap();
         let mut z = vec![0.6f32; (w * h) as usize];
-        for &(u0, v0, u1, v1) in boxes {
+        for &((u0, v0, u1, v1), top) in blocks {
             for v in v0..v1 {
                 for u in u0..u1 {
-                    z[(v * w + u) as usize] = 0.56;
+                    z[(v * w + u) as usize] = top;
                 }
             }
         }
@@ -548,6 +549,12 @@ mod tests {
         .unwrap()
         .with_background(Background::Constant(0.6))
         .unwrap()
+    }
+
+    /// [`height_field`] with boxes 4 cm high at the given pixel squares.
+    fn scene(boxes: &[(u32, u32, u32, u32)]) -> RgbdFrame {
+        let b: Vec<_> = boxes.iter().map(|&r| (r, 0.56)).collect();
+        height_field(&b)
     }
 
     #[test]
@@ -607,29 +614,11 @@ mod tests {
         ws: dispick_core::PixelRect,
         wall: Option<(u32, u32, u32, u32)>,
     ) -> RgbdFrame {
-        let f = scene(boxes);
-        let (w, h) = (f.width(), f.height());
-        let mut z: Vec<f32> = (0..h)
-            .flat_map(|v| (0..w).map(move |u| (u, v)))
-            .map(|(u, v)| f.depth().at(u, v))
-            .collect();
-        if let Some((u0, v0, u1, v1)) = wall {
-            for v in v0..v1 {
-                for u in u0..u1 {
-                    z[(v * w + u) as usize] = 0.5;
-                }
-            }
-        }
-        RgbdFrame::new(
-            RgbImage::new(w, h),
-            DepthImage::from_metres(w, h, z).unwrap(),
-            *f.intrinsics(),
-        )
-        .unwrap()
-        .with_background(Background::Constant(0.6))
-        .unwrap()
-        .with_workspace(dispick_core::Workspace::Rect(ws))
-        .unwrap()
+        let mut b: Vec<_> = wall.into_iter().map(|r| (r, 0.5)).collect();
+        b.extend(boxes.iter().map(|&r| (r, 0.56)));
+        height_field(&b)
+            .with_workspace(dispick_core::Workspace::Rect(ws))
+            .unwrap()
     }
 
     #[test]
