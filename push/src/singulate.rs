@@ -528,9 +528,12 @@ mod tests {
     use super::*;
     use dispick_core::{Background, CameraIntrinsics, DepthImage, RgbImage};
 
+    /// A pixel rectangle u0, v0, u1, v1 (exclusive ends).
+    type Rect = (u32, u32, u32, u32);
+
     /// A 0.6 m top-down view (1 px ≈ 2 mm) with blocks of the given tops (camera depth) at the
     /// given pixel rectangles, on the table at 0.6 m.
-    fn height_field(blocks: &[((u32, u32, u32, u32), f32)]) -> RgbdFrame {
+    fn height_field(blocks: &[(Rect, f32)]) -> RgbdFrame {
         let (w, h) = (300u32, 300u32);
         let k = CameraIntrinsics::new(300.0, 300.0, 149.5, 149.5, w, h).unwrap();
         let mut z = vec![0.6f32; (w * h) as usize];
