@@ -91,6 +91,22 @@ fn bench(c: &mut Criterion) {
             p
         })
     });
+    // A box across the workspace's left edge (workspace u 100..540), pushed back in from the
+    // bare table beyond it.
+    let ws = dispick_core::PixelRect::new(100, 20, 540, 460).unwrap();
+    let edge = boxes_640(&[(300, 200, 90), (70, 200, 60)])
+        .with_workspace(dispick_core::Workspace::Rect(ws))
+        .unwrap();
+    edge.support().unwrap();
+    c.bench_function("push/singulate_workspace_edge/synthetic_640x480", |b| {
+        b.iter(|| {
+            let p = singulate
+                .plan(black_box(&edge), Pixel::new(115.0, 230.0))
+                .unwrap();
+            assert!(p.start.u < 100.0 && p.end.u > p.start.u);
+            p
+        })
+    });
     c.bench_function("push/image_border_cut/synthetic_640x480", |b| {
         b.iter(|| {
             image_border_cut(black_box(&cut), Pixel::new(320.0, 40.0), 0.015, 0.005)
