@@ -44,6 +44,10 @@ pub struct CandidateJson {
     /// How far below the surface the fingertips close, metres (when the planner chose it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grasp_depth_m: Option<f64>,
+    /// Share of the surface between the plates on a second depth-connected segment (when the
+    /// planner measured it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_object_share: Option<f64>,
 }
 
 impl From<&GraspCandidate> for CandidateJson {
@@ -61,6 +65,7 @@ impl From<&GraspCandidate> for CandidateJson {
             point_camera_m: pt(&c.point_camera_m),
             cluster: c.cluster,
             grasp_depth_m: c.grasp_depth_m,
+            second_object_share: c.second_object_share,
         }
     }
 }

@@ -539,6 +539,12 @@ impl Grasp {
     fn grasp_depth_m(&self) -> Option<f64> {
         self.c.grasp_depth_m
     }
+    /// Share of the surface between the plates that lies on a second depth-connected segment
+    /// (another object the plates would close on too), when the planner measured it.
+    #[getter]
+    fn second_object_share(&self) -> Option<f64> {
+        self.c.second_object_share
+    }
     /// The grasp as ``dispick plan --json`` prints it.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &dispick::document::CandidateJson::from(&self.c))
