@@ -32,11 +32,12 @@ pub struct SingulateParams {
     pub push_height_m: f64,
     /// Pushes end at least this far inside the workspace, metres.
     pub workspace_margin_m: f64,
-    /// The closed fingers may go down up to this far outside the workspace (metres; 0 = only
-    /// inside it), where the camera sees bare support at the support's level and nothing but
-    /// bare support lies between there and the workspace: an object lying across the
-    /// workspace's edge is pushed back in from beyond it. A bin wall, or a floor below the
-    /// support, is not bare support, so no start lies past either.
+    /// The closed fingers may go down up to this far outside the workspace, and in its margin
+    /// (metres; 0 = only inside the margin), where the camera sees bare support at the
+    /// support's level and nothing but bare support lies between there and the margin's inside:
+    /// an object lying across the workspace's edge is pushed back in from beyond it, and such a
+    /// push ends with the fingers inside the workspace rather than inside the margin. A bin
+    /// wall, or a floor below the support, is not bare support, so no start lies past either.
     pub outside_start_m: f64,
     /// Keep the free-space distance map in the plan (for pictures).
     pub keep_distance_map: bool,
