@@ -488,15 +488,24 @@ impl PushPlanner for SingulatingPush {
         let start = Pixel::new(from.u - start_t * best.dir.0, from.v - start_t * best.dir.1);
         let mut len = push_len;
         let end_at = |l: f64| Pixel::new(start.u + l * best.dir.0, start.v + l * best.dir.1);
-        // A push back in from outside the workspace ends with the fingers inside it (the
-        // margin's job, keeping the target off the edge, is done: the target lies ahead of
-        // the fingers, farther in).
-        let from_outside = !inside(start.u, start.v);
+        // A push back in from outside the workspace ends wherever it brings the fingers closer
+        // to the workspace (the margin's job, keeping the target off the edge, is done: the
+        // target lies ahead of the fingers, farther in).
+        let gap = |p: Pixel| {
+            let du = (bounds.u0 as f64 - p.u)
+                .max(p.u - bounds.u1 as f64)
+                .max(0.0);
+            let dv = (bounds.v0 as f64 - p.v)
+                .max(p.v - bounds.v1 as f64)
+                .max(0.0);
+            du.hypot(dv)
+        };
+        let from_outside = !start
+            .to_index(w, h)
+            .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv));
         let ends_well = |e: Pixel| {
             inside(e.u, e.v)
-                || (from_outside
-                    && e.to_index(w, h)
-                        .is_some_and(|(iu, iv)| frame.in_workspace(iu, iv)))
+                || (from_outside && e.to_index(w, h).is_some() && gap(e) < gap(start) - 0.5)
         };
         while len > 0.0 && !ends_well(end_at(len)) {
             len -= 1.0;

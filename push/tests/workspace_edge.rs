@@ -1,0 +1,97 @@
+//! The singulating push's starts outside the workspace: only on bare support the camera sees,
+//! within `outside_start_m` of the workspace, with a bare way in; the push goes toward it.
+
+use dispick_core::{
+    Background, CameraIntrinsics, DepthImage, Pixel, PixelRect, PushPlanner, RgbImage, RgbdFrame,
+    Workspace,
+};
+use dispick_push::{SingulateParams, SingulatingPush};
+use proptest::prelude::*;
+
+/// A 0.6 m top-down 240 x 180 view (1 px = 3 mm) with blocks (u0, v0, u1, v1, height m) and
+/// the workspace rectangle `ws`.
+fn frame(blocks: &[(u32, u32, u32, u32, f32)], ws: PixelRect) -> RgbdFrame {
+    let (w, h) = (240u32, 180u32);
+    let k = CameraIntrinsics::new(200.0, 200.0, 119.5, 89.5, w, h).unwrap();
+    let mut z = vec![0.6f32; (w * h) as usize];
+    for &(u0, v0, u1, v1, ht) in blocks {
+        for v in v0..v1.min(h) {
+            for u in u0..u1.min(w) {
+                z[(v * w + u) as usize] = 0.6 - ht;
+            }
+        }
+    }
+    RgbdFrame::new(
+        RgbImage::new(w, h),
+        DepthImage::from_metres(w, h, z).unwrap(),
+        k,
+    )
+    .unwrap()
+    .with_background(Background::Constant(0.6))
+    .unwrap()
+    .with_workspace(Workspace::Rect(ws))
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// A box across the workspace's left edge, other boxes anywhere (a wall among them,
+    /// sometimes): a plan never panics; when its start lies outside the workspace, the start is
+    /// bare support within `outside_start_m` of it, along the push the fingers meet nothing
+    /// outside the workspace before the target, and the push brings them closer to it.
+    #[test]
+    fn a_start_outside_the_workspace_is_on_bare_support_near_it_and_the_push_goes_toward_it(
+        u_edge in 40u32..80,
+        cut in (4u32..30, 6u32..30, 40u32..120, 8u32..40, 0.02f32..0.12),
+        others in prop::collection::vec((0u32..230, 0u32..170, 4u32..50, 4u32..50, 0.01f32..0.2), 0..4),
+    ) {
+        let ws = PixelRect::new(u_edge, 10, 230, 170).unwrap();
+        let (out, inn, v0, len, ht) = cut;
+        let target = (u_edge - out.min(u_edge), v0, u_edge + inn, v0 + len, ht);
+        let mut blocks = vec![target];
+        blocks.extend(others.iter().map(|&(u, v, w, h, z)| (u, v, u + w, v + h, z)));
+        let f = frame(&blocks, ws);
+        let from = Pixel::new(u_edge as f64 + 0.5 * inn as f64, (v0 + len / 2) as f64);
+        let params = SingulateParams::default();
+        let plan = match SingulatingPush::new(params).unwrap().plan(&f, from) {
+            Ok(p) => p,
+            // Another box may cover the origin's surroundings: a typed refusal, not a panic.
+            Err(_) => return Ok(()),
+        };
+        let (w, h) = (f.width(), f.height());
+        prop_assert!(plan.length_m.is_finite() && plan.start_camera_m.z.is_finite());
+        let s = plan.start;
+        let in_ws = |p: Pixel| p.to_index(w, h).is_some_and(|(u, v)| f.in_workspace(u, v));
+        let show = format!("{:?} -> {:?}", plan.start, plan.end);
+        if !in_ws(s) {
+            let (iu, iv) = s.to_index(w, h).expect("a start outside the workspace is in view");
+            prop_assert!((f.depth().at(iu, iv) - 0.6).abs() <= 0.015, "{show}");
+            // 0.10 m at 0.6 m and f = 200 is 33.3 px.
+            let gap = (ws.u0 as f64 - s.u).max(s.u - ws.u1 as f64)
+                .max(ws.v0 as f64 - s.v).max(s.v - ws.v1 as f64);
+            prop_assert!(gap <= 33.4, "{show}");
+            // Along the push, what the fingers meet first outside the workspace is the target.
+            let (du, dv) = (plan.end.u - s.u, plan.end.v - s.v);
+            let n = du.hypot(dv).ceil() as usize;
+            let in_target = |u: u32, v: u32| {
+                u >= target.0 && u < target.2 && v >= target.1 && v < target.3
+            };
+            for i in 0..=n {
+                let t = i as f64 / n.max(1) as f64;
+                let p = Pixel::new(s.u + t * du, s.v + t * dv);
+                let (iu, iv) = p.to_index(w, h).unwrap();
+                if in_ws(p) || in_target(iu, iv) {
+                    break;
+                }
+                prop_assert!(0.6 - f.depth().at(iu, iv) < 0.02, "{show}: blocked at {p:?}");
+            }
+            // It moves the target, toward the workspace.
+            let gap = |p: Pixel| {
+                let du = (ws.u0 as f64 - p.u).max(p.u - ws.u1 as f64).max(0.0);
+                let dv = (ws.v0 as f64 - p.v).max(p.v - ws.v1 as f64).max(0.0);
+                du.hypot(dv)
+            };
+            prop_assert!(plan.length_m > 0.0 && gap(plan.end) < gap(s), "{show}");
+        }
+    }
+}
