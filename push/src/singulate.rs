@@ -36,8 +36,9 @@ pub struct SingulateParams {
     /// (metres; 0 = only inside the margin), where the camera sees bare support at the
     /// support's level and nothing but bare support lies between there and the margin's inside:
     /// an object lying across the workspace's edge is pushed back in from beyond it, and such a
-    /// push ends with the fingers inside the workspace rather than inside the margin. A bin
-    /// wall, or a floor below the support, is not bare support, so no start lies past either.
+    /// push may end wherever it brings the fingers closer to the workspace, not only inside the
+    /// margin. A bin wall, or a floor below the support, is not bare support, so no start lies
+    /// past either.
     pub outside_start_m: f64,
     /// Keep the free-space distance map in the plan (for pictures).
     pub keep_distance_map: bool,
