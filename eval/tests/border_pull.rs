@@ -1,6 +1,6 @@
 //! An object lying past the image border: Disperse+Grasp+ pulls it into view, then grasps it.
 
-use dispick::core::{Decision, Isometry3, Policy, Vector3};
+use dispick::core::{Decision, Isometry3, Vector3};
 use dispick::{Picker, Reason, Variant};
 
 mod common;
@@ -27,17 +27,9 @@ fn an_object_past_the_image_border_is_pulled_into_view_then_grasped() {
     // The fingers go down past the image border and push in.
     let h = frame.height() as f64;
     assert!(plan.start.v < 0.0 || plan.start.v > h, "{:?}", plan.start);
-    let out = sim.push(plan).unwrap();
-    assert!(!out.blocked && out.lost.is_empty(), "{out:?}");
-    picker.report(&dispick::core::Outcome::from(&out));
+    common::push_and_report(&mut sim, &mut picker, plan);
     let y = sim.scene().object_pose(id).unwrap().translation.y;
     assert!(y.abs() < 0.20, "still at y = {y}");
     // Now wholly in view: grasped.
-    let frame = sim.observe().unwrap();
-    let (d, t) = picker.decide_traced(&frame).unwrap();
-    let Decision::Grasp(c) = &d else {
-        panic!("expected a grasp, got {d:?} ({:?})", t.reason);
-    };
-    let g = sim.grasp(c).unwrap();
-    assert!(g.success, "{:?}", g.cause);
+    common::next_grasp_succeeds(&mut sim, &mut picker);
 }

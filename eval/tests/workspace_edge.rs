@@ -3,7 +3,7 @@
 //! grasps it. Before session 19 the pushes started inside the workspace, moved nothing, and
 //! the heap ended with the object on the table.
 
-use dispick::core::{Decision, Isometry3, Policy, Vector3};
+use dispick::core::{Decision, Isometry3, Vector3};
 use dispick::{Picker, Reason, Variant};
 use dispick_eval::HeapSetup;
 
@@ -35,17 +35,8 @@ fn an_object_past_the_workspace_edge_is_pushed_back_in_then_grasped() {
         plan.start
     );
     assert!(plan.end.u < plan.start.u, "{plan:?}");
-    let out = sim.push(plan).unwrap();
-    assert!(!out.blocked && out.lost.is_empty(), "{out:?}");
-    assert!(!out.moved.is_empty(), "{out:?}");
-    picker.report(&dispick::core::Outcome::from(&out));
+    common::push_and_report(&mut sim, &mut picker, plan);
     let x = sim.scene().object_pose(id).unwrap().translation.x;
     assert!(x < half, "still at x = {x}");
-    let frame = sim.observe().unwrap();
-    let (d, t) = picker.decide_traced(&frame).unwrap();
-    let Decision::Grasp(c) = &d else {
-        panic!("expected a grasp, got {d:?} ({:?})", t.reason);
-    };
-    let g = sim.grasp(c).unwrap();
-    assert!(g.success, "{:?}", g.cause);
+    common::next_grasp_succeeds(&mut sim, &mut picker);
 }

@@ -1,31 +1,14 @@
 //! `image_border_cut`: which objects run off the camera's view.
 
-use dispick_core::{
-    Background, CameraIntrinsics, DepthImage, Pixel, PushPlanner, RgbImage, RgbdFrame,
-};
+use dispick_core::{Pixel, PushPlanner, RgbdFrame};
 use dispick_push::{ImageSide, SingulatingPush, image_border_cut};
 use proptest::prelude::*;
 
+mod common;
+
 /// A 0.6 m top-down 200 x 150 view with boxes (u0, v0, u1, v1, height m).
 fn frame(boxes: &[(u32, u32, u32, u32, f32)]) -> RgbdFrame {
-    let (w, h) = (200u32, 150u32);
-    let k = CameraIntrinsics::new(200.0, 200.0, 99.5, 74.5, w, h).unwrap();
-    let mut z = vec![0.6f32; (w * h) as usize];
-    for &(u0, v0, u1, v1, ht) in boxes {
-        for v in v0..v1 {
-            for u in u0..u1 {
-                z[(v * w + u) as usize] = 0.6 - ht;
-            }
-        }
-    }
-    RgbdFrame::new(
-        RgbImage::new(w, h),
-        DepthImage::from_metres(w, h, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(0.6))
-    .unwrap()
+    common::table_with_blocks(200, 150, 200.0, boxes)
 }
 
 #[test]

@@ -1,44 +1,27 @@
 //! The singulating push's starts outside the workspace: only on bare support the camera sees,
 //! within `outside_start_m` of the workspace, with a bare way in; the push goes toward it.
 
-use dispick_core::{
-    Background, CameraIntrinsics, DepthImage, Pixel, PixelRect, PushPlanner, RgbImage, RgbdFrame,
-    Workspace,
-};
+use dispick_core::{Pixel, PixelRect, PushPlanner, RgbdFrame, Workspace};
 use dispick_push::{SingulateParams, SingulatingPush};
 use proptest::prelude::*;
+
+mod common;
 
 /// A 0.6 m top-down 240 x 180 view (1 px = 3 mm) with blocks (u0, v0, u1, v1, height m) and
 /// the workspace rectangle `ws`.
 fn frame(blocks: &[(u32, u32, u32, u32, f32)], ws: PixelRect) -> RgbdFrame {
-    let (w, h) = (240u32, 180u32);
-    let k = CameraIntrinsics::new(200.0, 200.0, 119.5, 89.5, w, h).unwrap();
-    let mut z = vec![0.6f32; (w * h) as usize];
-    for &(u0, v0, u1, v1, ht) in blocks {
-        for v in v0..v1.min(h) {
-            for u in u0..u1.min(w) {
-                z[(v * w + u) as usize] = 0.6 - ht;
-            }
-        }
-    }
-    RgbdFrame::new(
-        RgbImage::new(w, h),
-        DepthImage::from_metres(w, h, z).unwrap(),
-        k,
-    )
-    .unwrap()
-    .with_background(Background::Constant(0.6))
-    .unwrap()
-    .with_workspace(Workspace::Rect(ws))
-    .unwrap()
+    common::table_with_blocks(240, 180, 200.0, blocks)
+        .with_workspace(Workspace::Rect(ws))
+        .unwrap()
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     /// A box across the workspace's left edge, other boxes anywhere (a wall among them,
     /// sometimes): a plan never panics; when its start lies outside the workspace, the start is
-    /// bare support within `outside_start_m` of it, along the push the fingers meet nothing
-    /// outside the workspace before the target, and the push brings them closer to it.
+    /// bare support within `outside_start_m` of it, between it and the object the push starts
+    /// from nothing outside the workspace stands above the fingertips, and the push brings the
+    /// fingers closer to the workspace.
     #[test]
     fn a_start_outside_the_workspace_is_on_bare_support_near_it_and_the_push_goes_toward_it(
         u_edge in 40u32..80,
@@ -70,20 +53,22 @@ proptest! {
             let gap = (ws.u0 as f64 - s.u).max(s.u - ws.u1 as f64)
                 .max(ws.v0 as f64 - s.v).max(s.v - ws.v1 as f64);
             prop_assert!(gap <= 33.4, "{show}");
-            // Along the push, what the fingers meet first outside the workspace is the target.
-            let (du, dv) = (plan.end.u - s.u, plan.end.v - s.v);
+            // Behind the origin along the push: the object the origin lies on (it and whatever
+            // touches it behind, which the fingers push along), then, out to the start, nothing
+            // the fingertips would hit outside the workspace.
+            let (du, dv) = (s.u - from.u, s.v - from.v);
             let n = du.hypot(dv).ceil() as usize;
-            let in_target = |u: u32, v: u32| {
-                u >= target.0 && u < target.2 && v >= target.1 && v < target.3
-            };
+            let height = |p: Pixel| p.to_index(w, h).map(|(iu, iv)| 0.6 - f.depth().at(iu, iv));
+            let mut on_object = true;
             for i in 0..=n {
                 let t = i as f64 / n.max(1) as f64;
-                let p = Pixel::new(s.u + t * du, s.v + t * dv);
-                let (iu, iv) = p.to_index(w, h).unwrap();
-                if in_ws(p) || in_target(iu, iv) {
-                    break;
+                let p = Pixel::new(from.u + t * du, from.v + t * dv);
+                let z = height(p).unwrap();
+                if on_object {
+                    on_object = z.abs() > 0.015;
+                    continue;
                 }
-                prop_assert!(0.6 - f.depth().at(iu, iv) < 0.02, "{show}: blocked at {p:?}");
+                prop_assert!(in_ws(p) || z < 0.017, "{show}: blocked at {p:?}");
             }
             // It moves the target, toward the workspace.
             let gap = |p: Pixel| {

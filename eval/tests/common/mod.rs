@@ -1,5 +1,7 @@
 //! Shared set-up of the simulator tests.
 
+use dispick::Picker;
+use dispick::core::{Decision, Policy, PushPlan};
 use dispick_eval::{HeapSetup, Protocol, default_library};
 use dispick_sim::{ObjectId, PileParams, SimConfig, Simulation};
 
@@ -22,4 +24,23 @@ pub fn one_object(kind: &str) -> (Simulation, ObjectId) {
     sim.new_heap(0, 0).unwrap();
     let id = sim.scene().object_ids()[0];
     (sim, id)
+}
+
+/// Executes `plan`, checks that it moved something without losing anything, and reports it.
+pub fn push_and_report(sim: &mut Simulation, picker: &mut Picker, plan: &PushPlan) {
+    let out = sim.push(plan).unwrap();
+    assert!(!out.blocked && out.lost.is_empty(), "{out:?}");
+    assert!(!out.moved.is_empty(), "{out:?}");
+    picker.report(&dispick::core::Outcome::from(&out));
+}
+
+/// The picker's next decision on a fresh frame must be a grasp, and the grasp must succeed.
+pub fn next_grasp_succeeds(sim: &mut Simulation, picker: &mut Picker) {
+    let frame = sim.observe().unwrap();
+    let (d, t) = picker.decide_traced(&frame).unwrap();
+    let Decision::Grasp(c) = &d else {
+        panic!("expected a grasp, got {d:?} ({:?})", t.reason);
+    };
+    let g = sim.grasp(c).unwrap();
+    assert!(g.success, "{:?}", g.cause);
 }
