@@ -88,7 +88,7 @@ pub struct TrialRecord {
     pub grasp_depth_m: Option<f64>,
     /// Executed grasp: the share of the surface between the plates on a second
     /// depth-connected segment, when the planner measured it
-    /// ([`dispick_core::GraspCandidate::second_object_share`]).
+    /// ([`dispick::core::GraspCandidate::second_object_share`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub second_object_share: Option<f64>,
     /// Executed grasp: its centre in the frame the policy saw, pixels (u, v) — where in the
