@@ -2,7 +2,7 @@
 //! within `outside_start_m` of the workspace, with a bare way in; the push goes toward it.
 
 use dispick_core::{Pixel, PixelRect, PushPlanner, RgbdFrame, Workspace};
-use dispick_push::{SingulateParams, SingulatingPush};
+use dispick_push::{FreestPointPush, PushParams, SingulateParams, SingulatingPush};
 use proptest::prelude::*;
 
 mod common;
@@ -43,11 +43,29 @@ proptest! {
         };
         let (w, h) = (f.width(), f.height());
         prop_assert!(plan.length_m.is_finite() && plan.start_camera_m.z.is_finite());
+        // With no direction that has both of the target's edges in reach (a target merged with a
+        // large neighbour), the planner falls back on the paper's push toward the freest point,
+        // whose start is its own: not what this property is about.
+        let paper = FreestPointPush::new(PushParams {
+            free_tolerance_m: params.free_tolerance_m,
+            push_height_m: params.push_height_m,
+            keep_distance_map: params.keep_distance_map,
+            ..Default::default()
+        })
+        .unwrap()
+        .plan(&f, from);
+        if paper.is_ok_and(|q| q.start == plan.start && q.end == plan.end) {
+            return Ok(());
+        }
         let s = plan.start;
         let in_ws = |p: Pixel| p.to_index(w, h).is_some_and(|(u, v)| f.in_workspace(u, v));
         let show = format!("{:?} -> {:?}", plan.start, plan.end);
         if !in_ws(s) {
-            let (iu, iv) = s.to_index(w, h).expect("a start outside the workspace is in view");
+            // Past the image border: the pull into view of an object the border cuts (a
+            // neighbour reaching the border merged with the target; push/tests/border.rs).
+            let Some((iu, iv)) = s.to_index(w, h) else {
+                return Ok(());
+            };
             prop_assert!((f.depth().at(iu, iv) - 0.6).abs() <= 0.015, "{show}");
             // 0.10 m at 0.6 m and f = 200 is 33.3 px.
             let gap = (ws.u0 as f64 - s.u).max(s.u - ws.u1 as f64)
@@ -56,13 +74,15 @@ proptest! {
             // Behind the origin along the push: the object the origin lies on (it and whatever
             // touches it behind, which the fingers push along), then, out to the start, nothing
             // the fingertips would hit outside the workspace.
-            let (du, dv) = (s.u - from.u, s.v - from.v);
-            let n = du.hypot(dv).ceil() as usize;
+            // Sampled as the planner does: whole pixels from the origin along the push line.
+            let (pu, pv) = (plan.end.u - s.u, plan.end.v - s.v);
+            let len = pu.hypot(pv);
+            let dir = (pu / len, pv / len);
+            let back_to_start = (s.u - from.u).hypot(s.v - from.v).floor() as usize;
             let height = |p: Pixel| p.to_index(w, h).map(|(iu, iv)| 0.6 - f.depth().at(iu, iv));
             let mut on_object = true;
-            for i in 0..=n {
-                let t = i as f64 / n.max(1) as f64;
-                let p = Pixel::new(from.u + t * du, from.v + t * dv);
+            for t in 1..back_to_start {
+                let p = Pixel::new(from.u - t as f64 * dir.0, from.v - t as f64 * dir.1);
                 let z = height(p).unwrap();
                 if on_object {
                     on_object = z.abs() > 0.015;
