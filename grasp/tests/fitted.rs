@@ -826,6 +826,105 @@ fn segment_sites_centre_the_grasp_on_an_object_k_means_splits() {
     assert_eq!(with.len(), without.len() + 1);
 }
 
+/// The frame of the bars `(cu, cv, len, wid, deg, height)` (pixels, degrees, metres).
+fn bars(list: &[(f64, f64, f64, f64, f64, f32)]) -> RgbdFrame {
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in 0..H {
+        for u in 0..W {
+            for &(cu, cv, len, wid, deg, height) in list {
+                let (s, c) = f64::to_radians(deg).sin_cos();
+                let (du, dv) = (u as f64 - cu, v as f64 - cv);
+                let (along, across) = (du * c + dv * s, -du * s + dv * c);
+                if along.abs() <= 0.5 * len && across.abs() <= 0.5 * wid {
+                    let d = &mut z[(v * W + u) as usize];
+                    *d = d.min(TABLE - height);
+                }
+            }
+        }
+    }
+    height_field(z)
+}
+
+/// The default fitted screen with `centred_alternatives`, k fixed at `k`.
+fn centring(centred_alternatives: bool, k: usize) -> GdiPlanner {
+    GdiPlanner::new(GdiParams {
+        screen: Screen::Fitted(FittedScreen {
+            centred_alternatives,
+            ..FittedScreen::default()
+        }),
+        hct_m: 0.005,
+        k_policy: KPolicy::Fixed(k),
+        ..GdiParams::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn a_centred_alternative_grasps_the_middle_of_a_block_k_means_cut_in_two() {
+    // A 5 × 18 cm block (25 × 90 px) at 20°, cut in two by k = 2: each piece's centre lies a
+    // quarter of the block (4.5 cm) from its middle, where the plates would hold it with
+    // that lever arm. Its centred alternative closes across the block at its middle.
+    let f = bars(&[(160.0, 120.0, 90.0, 25.0, 20.0, 0.05)]);
+    let off_centre = |g: &GraspCandidate| (g.center.u - 160.0).hypot(g.center.v - 120.0);
+    let misalign = |g: &GraspCandidate| {
+        let d = (g.angle_rad.to_degrees() - 110.0).rem_euclid(180.0);
+        d.min(180.0 - d)
+    };
+    let with = plan(&centring(true, 2), &f);
+    assert!(off_centre(&with[0]) < 3.0, "centre {:?}", with[0].center);
+    // The piece's closing angles: square to the block within the piece's own axis error.
+    assert!(
+        misalign(&with[0]) < 10.0,
+        "angle {}°",
+        with[0].angle_rad.to_degrees()
+    );
+    let without = plan(&centring(false, 2), &f);
+    assert!(
+        off_centre(&without[0]) > 15.0,
+        "centre {:?}",
+        without[0].center
+    );
+    // The pieces' own grasps are still there.
+    assert!(with.len() > without.len());
+    for g in &without {
+        assert!(
+            with.iter().any(
+                |h| (h.center.u - g.center.u).hypot(h.center.v - g.center.v) < 0.5
+                    && (h.angle_rad - g.angle_rad).abs() < 1e-9
+            ),
+            "{:?} at {}° gone",
+            g.center,
+            g.angle_rad.to_degrees()
+        );
+    }
+}
+
+#[test]
+fn where_centring_puts_a_plate_on_a_neighbour_the_clusters_own_grasp_stays_first() {
+    // The same block, flat along u, with a 12 cm post touching its long side at the middle:
+    // the centred grasp's plate would land on the post. The piece's own grasp, 4.5 cm off
+    // the middle and clear of the post, is still there and the best.
+    let f = bars(&[
+        (160.0, 120.0, 90.0, 25.0, 0.0, 0.05),
+        (160.0, 140.0, 16.0, 14.0, 0.0, 0.12),
+    ]);
+    let with = plan(&centring(true, 2), &f);
+    assert_eq!(with[0].gdi, 100.0, "best {:?}", with[0]);
+    assert!(
+        (with[0].center.u - 160.0).abs() > 15.0,
+        "centre {:?}",
+        with[0].center
+    );
+    // At the middle, a plate would stand on the post: nothing there has both footprints free.
+    assert!(
+        with.iter().all(|g| (g.center.u - 160.0).abs() > 5.0
+            || (g.center.v - 120.0).abs() > 5.0
+            || g.gdi < 100.0),
+        "{:?}",
+        with.iter().map(|g| (g.center, g.gdi)).collect::<Vec<_>>()
+    );
+}
+
 #[test]
 fn an_object_lying_on_the_target_is_picked_first_or_the_target_waits() {
     // A 6 x 10 cm box, 4 cm tall, with a 1.2 cm bar lying across it 1.5 cm above its top,
