@@ -329,13 +329,6 @@ pub struct FittedScreen {
     /// every try.
     #[serde(default)]
     pub centre_on_segment: bool,
-    /// As `centre_on_segment`, but the moved grasp is one more candidate beside the
-    /// cluster's own (coarse search only): it goes ahead of the first passing candidate on its
-    /// segment when its finger footprints are at least as free and the sides it meets at
-    /// least as steep, and where centring puts a plate on a neighbour the cluster's own grasp
-    /// is still there. (`centre_on_segment` wins when both are set.)
-    #[serde(default)]
-    pub centred_alternatives: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
     /// tests but closes within 45° of the major axis of its depth-connected segment
     /// (`segment_step_m`), when that segment is at least this many times longer than it is
@@ -554,7 +547,6 @@ impl Default for FittedScreen {
             segment_sites: false,
             uncovered_sites_m2: default_uncovered_sites(),
             centre_on_segment: false,
-            centred_alternatives: false,
             max_on_top: default_max_on_top(),
             long_axis_late: default_long_axis_late(),
             across_axis_late: 0.0,

@@ -30,9 +30,6 @@ const CLUSTER_INDEX: usize = 1 << 39;
 /// Tie-break offset of the sites on segments no cluster centre falls on (after the clusters'
 /// candidates: they win on their scores, or when a rule puts the others late).
 const UNCOVERED_INDEX: usize = CLUSTER_INDEX + (1 << 38);
-/// Tie-break offset of the centred alternatives (`centred_alternatives`): after the segment
-/// sites, before the clusters' own candidates.
-const CENTRED_INDEX: usize = 1 << 38;
 /// Uncovered segments (`uncovered_sites_m2`) whose edge to the off-mask pixels around them is
 /// flush with them on more than this share get no site: on the shared real frames the two
 /// segments off the objects that the object masks can check ran on flush along 89 and 100 %
@@ -560,11 +557,7 @@ impl GdiPlanner {
         // Whether `s.seg_moments` holds this frame's segment moments.
         let mut have_moments = false;
         s.sites.clear();
-        let centre_seg =
-            fitted_screen.is_some_and(|f| f.centre_on_segment || f.centred_alternatives);
-        // With `centred_alternatives` the cluster's own centre stays a candidate as well.
-        let keep_own =
-            fitted_screen.is_some_and(|f| f.centred_alternatives && !f.centre_on_segment);
+        let centre_seg = fitted_screen.is_some_and(|f| f.centre_on_segment);
         if let Some(f) = fitted_screen
             && (f.segment_sites || f.uncovered_sites_m2 > 0.0 || skip_cut || centre_seg)
         {
@@ -771,44 +764,20 @@ impl GdiPlanner {
                     };
                     // The centre's depth and rectangle geometry, per distinct centre pixel
                     // (every angle shares the cluster's centre unless `centre_on_segment`
-                    // moves it along that angle's plates; the cluster's own centre and the
-                    // moved one are cached apart).
-                    let mut at_centres: [Option<((i64, i64), Option<_>)>; 2] = [None, None];
+                    // moves it along that angle's plates).
+                    let mut at_centre: Option<((i64, i64), Option<_>)> = None;
                     for (ai, &raw_angle) in angles.iter().enumerate() {
+                        rectangles += 1;
                         let angle = raw_angle.rem_euclid(PI);
-                        let moved = (centre_seg && site.is_none()).then(|| {
+                        let (cu, cv) = if centre_seg && site.is_none() {
                             on_segment_line(&s.segments, &s.seg_moments, (cu0, cv0), angle)
-                        });
-                        // (centre, whether it is a centred alternative beside the own one)
-                        let mut tries = [((cu0, cv0), false); 2];
-                        let n_tries = match moved {
-                            None => 1,
-                            Some(m) if !keep_own || pass == 1 => {
-                                tries[0] = (m, false);
-                                1
-                            }
-                            Some(m)
-                                if rounded(Pixel::new(m.0, m.1))
-                                    == rounded(Pixel::new(cu0, cv0)) =>
-                            {
-                                1
-                            }
-                            Some(m) => {
-                                tries[1] = (m, true);
-                                2
-                            }
+                        } else {
+                            (cu0, cv0)
                         };
-                        for &((cu, cv), alternative) in &tries[..n_tries] {
-                            rectangles += 1;
-                            let at_centre = &mut at_centres[usize::from(alternative)];
-                            let (iu, iv) = (cu.round() as i64, cv.round() as i64);
-                            if at_centre.as_ref().is_none_or(|(at, _)| *at != (iu, iv)) {
-                                let here = match centre_depth(
-                                    frame.depth(),
-                                    iu,
-                                    iv,
-                                    p.center_depth_radius,
-                                ) {
+                        let (iu, iv) = (cu.round() as i64, cv.round() as i64);
+                        if at_centre.as_ref().is_none_or(|(at, _)| *at != (iu, iv)) {
+                            let here =
+                                match centre_depth(frame.depth(), iu, iv, p.center_depth_radius) {
                                     None => None,
                                     Some(z_c) => {
                                         let g = self.geometry(
@@ -829,140 +798,137 @@ impl GdiPlanner {
                                         Some((z_c, g, fitted))
                                     }
                                 };
-                                *at_centre = Some(((iu, iv), here));
-                            }
-                            let Some((_, Some((z_c, g, fitted)))) = &*at_centre else {
-                                rejected += 1;
-                                continue;
-                            };
-                            let (z_c, g) = (*z_c, g);
-                            let scored = match fitted {
-                                None => score_rect(
-                                    frame.depth(),
-                                    cu,
-                                    cv,
+                            at_centre = Some(((iu, iv), here));
+                        }
+                        let Some((_, Some((z_c, g, fitted)))) = &at_centre else {
+                            rejected += 1;
+                            continue;
+                        };
+                        let (z_c, g) = (*z_c, g);
+                        let scored = match fitted {
+                            None => score_rect(
+                                frame.depth(),
+                                cu,
+                                cv,
+                                angle,
+                                z_c,
+                                p.hct_m as f32,
+                                g,
+                                p.free_median_radius,
+                                p.refinement,
+                                &mut s.rect,
+                            )
+                            .map(|r| (r, None, false)),
+                            Some((fg, z_tip, z_palm)) => score_fitted(
+                                frame.depth(),
+                                cu,
+                                cv,
+                                angle,
+                                *z_tip,
+                                *z_palm,
+                                fg,
+                                p.free_median_radius,
+                                &mut s.rect,
+                            )
+                            .map(|r| {
+                                let Screen::Fitted(f) = &p.screen else {
+                                    return (r, None, false);
+                                };
+                                let at = Rect {
+                                    centre: (cu, cv),
                                     angle,
                                     z_c,
-                                    p.hct_m as f32,
-                                    g,
-                                    p.free_median_radius,
-                                    p.refinement,
-                                    &mut s.rect,
-                                )
-                                .map(|r| (r, None, false)),
-                                Some((fg, z_tip, z_palm)) => score_fitted(
-                                    frame.depth(),
-                                    cu,
-                                    cv,
-                                    angle,
-                                    *z_tip,
-                                    *z_palm,
-                                    fg,
-                                    p.free_median_radius,
-                                    &mut s.rect,
-                                )
-                                .map(|r| {
-                                    let Screen::Fitted(f) = &p.screen else {
-                                        return (r, None, false);
-                                    };
-                                    let at = Rect {
-                                        centre: (cu, cv),
-                                        angle,
-                                        z_c,
-                                        z_tip: *z_tip,
-                                    };
-                                    if let Some((r, d)) =
-                                        self.above_lower(frame, at, f, fg, &r, &mut s.rect)
-                                    {
-                                        (r, d, false)
-                                    } else if r.stepped {
-                                        // A step inside the run that the fingertips cannot stop
-                                        // above: deeper, the plates would close on more of what
-                                        // lies past it (or enter the gap beside a neighbour).
-                                        (r, None, f.thin_top_last && r.second_surface)
-                                    } else if r.wall_slope < f.deepen_below_slope {
-                                        let (r, d) = self.deepen(
-                                            frame,
-                                            support,
-                                            (iu, iv),
-                                            at,
-                                            f,
-                                            fg,
-                                            r,
-                                            &mut s.rect,
-                                        );
-                                        (r, d, false)
-                                    } else {
-                                        (r, None, false)
-                                    }
-                                }),
-                            };
-                            let Some((r, deeper, thin_top)) = scored else {
-                                rejected += 1;
-                                continue;
-                            };
-                            if r.gdi_plus < p.gdi_plus_cut {
-                                rejected += 1;
-                                continue;
-                            }
-                            let (sn, cs) = angle.sin_cos();
-                            let center = Pixel::new(
-                                cu + r.shift_px * cs - r.shift_perp_px * sn,
-                                cv + r.shift_px * sn + r.shift_perp_px * cs,
-                            );
-                            // Missing depth is never a grasp centre.
-                            let centre_known = center
-                                .to_index(frame.width(), frame.height())
-                                .and_then(|(u, v)| frame.depth().get(u, v))
-                                .is_some();
-                            if !centre_known {
-                                rejected += 1;
-                                continue;
-                            }
-                            if skip_cut && s.segments.cut(s.segments.label_at(rounded(center))) {
-                                rejected += 1;
-                                continue;
-                            }
-                            let depth_m = z_c as f64;
-                            let scale = g.opening_px / p.gripper.max_opening_m;
-                            let opening_m = r.opening_m.unwrap_or(r.opening_px / scale);
-                            let Ok(mut cand) = GraspCandidate::new(
-                                kin,
-                                center,
-                                angle,
-                                opening_m,
-                                p.gripper.finger_width_m,
-                                depth_m,
-                            ) else {
-                                rejected += 1;
-                                continue;
-                            };
-                            // The rectangle as screened: its pixel sizes are the screen's (at the
-                            // support depth for the paper's screen), not the centre depth's.
-                            (cand.opening_px, cand.width_px) = (r.opening_px, g.width_px);
-                            (cand.gdi, cand.gdi_plus, cand.score) =
-                                (r.gdi, r.gdi_plus, r.gdi + r.gdi_plus);
-                            (cand.cluster, cand.grasp_depth_m) = (c, deeper);
-                            s.ranked.push(Ranked {
-                                cand,
-                                index: if let Some((j, st)) = site {
-                                    (if st.uncovered { UNCOVERED_INDEX } else { 0 }) + j * 2 + ai
-                                } else if alternative {
-                                    CENTRED_INDEX + c * angles.len() + ai
-                                } else if pass == 0 {
-                                    CLUSTER_INDEX + c * angles.len() + ai
+                                    z_tip: *z_tip,
+                                };
+                                if let Some((r, d)) =
+                                    self.above_lower(frame, at, f, fg, &r, &mut s.rect)
+                                {
+                                    (r, d, false)
+                                } else if r.stepped {
+                                    // A step inside the run that the fingertips cannot stop
+                                    // above: deeper, the plates would close on more of what
+                                    // lies past it (or enter the gap beside a neighbour).
+                                    (r, None, f.thin_top_last && r.second_surface)
+                                } else if r.wall_slope < f.deepen_below_slope {
+                                    let (r, d) = self.deepen(
+                                        frame,
+                                        support,
+                                        (iu, iv),
+                                        at,
+                                        f,
+                                        fg,
+                                        r,
+                                        &mut s.rect,
+                                    );
+                                    (r, d, false)
                                 } else {
-                                    REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
-                                },
-                                passes: !thin_top
-                                    && r.wall_slope >= min_wall_slope
-                                    && r.valley_m <= max_valley
-                                    && (max_split >= 1.0 || r.split_frac <= max_split),
-                                skewed: r.face_skew_m > max_skew,
-                                face_skew_m: r.face_skew_m,
-                                grip: r.wall_slope.min(min_wall_slope),
-                            });
+                                    (r, None, false)
+                                }
+                            }),
+                        };
+                        let Some((r, deeper, thin_top)) = scored else {
+                            rejected += 1;
+                            continue;
+                        };
+                        if r.gdi_plus < p.gdi_plus_cut {
+                            rejected += 1;
+                            continue;
                         }
+                        let (sn, cs) = angle.sin_cos();
+                        let center = Pixel::new(
+                            cu + r.shift_px * cs - r.shift_perp_px * sn,
+                            cv + r.shift_px * sn + r.shift_perp_px * cs,
+                        );
+                        // Missing depth is never a grasp centre.
+                        let centre_known = center
+                            .to_index(frame.width(), frame.height())
+                            .and_then(|(u, v)| frame.depth().get(u, v))
+                            .is_some();
+                        if !centre_known {
+                            rejected += 1;
+                            continue;
+                        }
+                        if skip_cut && s.segments.cut(s.segments.label_at(rounded(center))) {
+                            rejected += 1;
+                            continue;
+                        }
+                        let depth_m = z_c as f64;
+                        let scale = g.opening_px / p.gripper.max_opening_m;
+                        let opening_m = r.opening_m.unwrap_or(r.opening_px / scale);
+                        let Ok(mut cand) = GraspCandidate::new(
+                            kin,
+                            center,
+                            angle,
+                            opening_m,
+                            p.gripper.finger_width_m,
+                            depth_m,
+                        ) else {
+                            rejected += 1;
+                            continue;
+                        };
+                        // The rectangle as screened: its pixel sizes are the screen's (at the
+                        // support depth for the paper's screen), not the centre depth's.
+                        (cand.opening_px, cand.width_px) = (r.opening_px, g.width_px);
+                        (cand.gdi, cand.gdi_plus, cand.score) =
+                            (r.gdi, r.gdi_plus, r.gdi + r.gdi_plus);
+                        (cand.cluster, cand.grasp_depth_m) = (c, deeper);
+                        s.ranked.push(Ranked {
+                            cand,
+                            index: if let Some((j, st)) = site {
+                                (if st.uncovered { UNCOVERED_INDEX } else { 0 }) + j * 2 + ai
+                            } else if pass == 0 {
+                                CLUSTER_INDEX + c * angles.len() + ai
+                            } else {
+                                REFINED_INDEX + (c * 5 + oi) * angles.len() + ai
+                            },
+                            passes: !thin_top
+                                && r.wall_slope >= min_wall_slope
+                                && r.valley_m <= max_valley
+                                && (max_split >= 1.0 || r.split_frac <= max_split),
+                            skewed: r.face_skew_m > max_skew,
+                            face_skew_m: r.face_skew_m,
+                            grip: r.wall_slope.min(min_wall_slope),
+                        });
                     }
                 }
             }
@@ -994,9 +960,6 @@ impl GdiPlanner {
             // passes (`segment_rules`); `passing_late` with none passing is a no-op.
             if rules && !labelled && s.ranked.first().is_some_and(|r| r.passes) {
                 label_segments(frame, &mask, f, &mut s.segments);
-            }
-            if keep_own && s.ranked.first().is_some_and(|r| r.passes) {
-                centred_first(&mut s.ranked, &s.segments);
             }
             if f.border_cut == BorderCut::Late {
                 let seg = &s.segments;
@@ -1064,31 +1027,6 @@ impl GdiPlanner {
             rejected,
         });
         Ok((out, diag))
-    }
-}
-
-/// [`FittedScreen::centred_alternatives`]: each passing centred alternative moves ahead of
-/// the first passing candidate on its own depth segment when its finger footprints are at
-/// least as free and the sides it meets at least as steep — the sort's tie-breaks after
-/// those (GDI+, the centre's depth to a fraction of a millimetre) do not tell a grasp on a
-/// block's middle from one on its end.
-fn centred_first(ranked: &mut [Ranked], segments: &Segments) {
-    let n_ok = ranked.iter().take_while(|r| r.passes).count();
-    let label = |r: &Ranked| segments.label_at(rounded(r.cand.center));
-    for i in 0..n_ok {
-        if !(CENTRED_INDEX..CLUSTER_INDEX).contains(&ranked[i].index) {
-            continue;
-        }
-        let l = label(&ranked[i]);
-        if l == NONE {
-            continue;
-        }
-        if let Some(j) = (0..i).find(|&j| label(&ranked[j]) == l)
-            && ranked[i].cand.gdi >= ranked[j].cand.gdi
-            && ranked[i].grip >= ranked[j].grip
-        {
-            ranked[j..=i].rotate_right(1);
-        }
     }
 }
 
