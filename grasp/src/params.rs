@@ -326,7 +326,11 @@ pub struct FittedScreen {
     /// the development heaps (GS 95.2 → 93.6 and 94.6 → 94.2 %, descent collisions 14 → 29 /
     /// 30, failures right after a failure 15 → 52 / 21 → 32): the lever arm marks the hard
     /// objects rather than causing their failures, and the centred grasp is the same on
-    /// every try.
+    /// every try. Re-measured in session 20 on the later planner: Grasp-optim-adaptive GS
+    /// 95.8 / 95.6 → 96.3 / 96.1 % with GS_wm unchanged (slips 49 / 44 → 37 / 29, multi-picks
+    /// and descent collisions up); Disperse+Grasp+, which does not repeat a failed grasp on an
+    /// unchanged scene, GS 96.65 / 97.05 → 97.85 / 97.65 % and GS_wm +0.8 / +0.6 points — on
+    /// in its planner (`dispick::improved_grasp_params`; docs/EXPERIMENTS.md, session 20).
     #[serde(default)]
     pub centre_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
