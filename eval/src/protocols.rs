@@ -65,10 +65,12 @@ impl Experiment {
     }
 }
 
-/// LCT values of the sweep, metres.
-pub const SWEEP_LCT_M: [f64; 6] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065];
-/// HCT values of the sweep, metres.
-pub const SWEEP_HCT_M: [f64; 5] = [0.005, 0.01, 0.02, 0.03, 0.04];
+/// LCT values of the sweep, metres: up to 2.5 mm short of half the 0.15 m opening, where the
+/// landing zones between LCT and the rectangle's end are 2.5 mm long, two pixels at the
+/// 0.7 m camera (LCT must stay below half the opening; the plates are 1 cm thick).
+pub const SWEEP_LCT_M: [f64; 8] = [0.015, 0.025, 0.035, 0.045, 0.055, 0.065, 0.07, 0.0725];
+/// HCT values of the sweep, metres: from none to the 0.05 m finger length.
+pub const SWEEP_HCT_M: [f64; 7] = [0.0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05];
 /// T_global values of the threshold sweep (centred on the 0.7 m camera's scores: its global
 /// clutter reads ~5 % and its local clutter ~10 % above the 0.6 m camera's, docs/EXPERIMENTS.md).
 pub const SWEEP_T_GLOBAL: [f64; 3] = [2.75, 3.25, 3.75];
