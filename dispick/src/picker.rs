@@ -102,8 +102,7 @@ pub enum Variant {
     /// that just failed on an unchanged scene is not tried again (push instead), at most two
     /// consecutive pushes that move nothing, an object the image border cuts pulled into view
     /// before it is grasped, and a singulating push ([`dispick_push::SingulatingPush`]) instead
-    /// of the push toward the freest point ([`PolicyParams::improved`]); its grasps are
-    /// centred on their object along the plates ([`improved_grasp_params`]).
+    /// of the push toward the freest point ([`PolicyParams::improved`]).
     DisperseGraspPlus,
 }
 
@@ -366,27 +365,6 @@ pub fn grasp_optim_params() -> dispick_grasp::GdiParams {
         screen: dispick_grasp::Screen::Fitted(dispick_grasp::FittedScreen::default()),
         ..dispick_grasp::GdiParams::default()
     }
-}
-
-/// The GDI parameters of Disperse+Grasp+: [`grasp_optim_params`] with every cluster's grasp
-/// moved along its plates onto the line through its object's centroid
-/// ([`dispick_grasp::FittedScreen::centre_on_segment`]). k-means cuts a long or a large
-/// object into pieces whose centres lie a quarter of its length from its middle, and once the
-/// plates hold, gravity turns the object about the closing line with that lever arm: a
-/// 20 cm wooden block alone was grasped 4.4–5.2 cm off its centre of mass in 18 of 20
-/// singles, and in clutter such grasps slip in the lift. The centred grasp is the same on
-/// every try of an unchanged scene, which a planner without memory repeats when it fails:
-/// on the development heaps it cost Grasp-optim-adaptive as many multi-picks and descent
-/// collisions as it saved slips (GS_wm 94.75 / 94.3 → 94.8 / 94.9 % at seeds 101 / 102),
-/// while Disperse+Grasp+, which does not try a failed grasp again on an unchanged scene,
-/// gained (GS 96.65 / 97.05 → 97.85 / 97.65 %, GS_wm 95.75 / 96.0 → 96.55 / 96.6 %; slips
-/// 39 / 35 → 25 / 25; docs/EXPERIMENTS.md, session 20).
-pub fn improved_grasp_params() -> dispick_grasp::GdiParams {
-    let mut p = grasp_optim_params();
-    if let dispick_grasp::Screen::Fitted(f) = &mut p.screen {
-        f.centre_on_segment = true;
-    }
-    p
 }
 
 /// The seed mixer of the workspace (per-step seeds from (base seed, step)).
