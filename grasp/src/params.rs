@@ -326,11 +326,13 @@ pub struct FittedScreen {
     /// the development heaps (GS 95.2 → 93.6 and 94.6 → 94.2 %, descent collisions 14 → 29 /
     /// 30, failures right after a failure 15 → 52 / 21 → 32): the lever arm marks the hard
     /// objects rather than causing their failures, and the centred grasp is the same on
-    /// every try. Re-measured in session 20 on the later planner: Grasp-optim-adaptive GS
-    /// 95.8 / 95.6 → 96.3 / 96.1 % with GS_wm unchanged (slips 49 / 44 → 37 / 29, multi-picks
-    /// and descent collisions up); Disperse+Grasp+, which does not repeat a failed grasp on an
-    /// unchanged scene, GS 96.65 / 97.05 → 97.85 / 97.65 % and GS_wm +0.8 / +0.6 points — on
-    /// in its planner (`dispick::improved_grasp_params`; docs/EXPERIMENTS.md, session 20).
+    /// every try. Re-measured in session 20 on the later planner (docs/EXPERIMENTS.md): for
+    /// Grasp-optim-adaptive GS 95.8 / 95.6 → 96.3 / 96.1 % at the development seeds with GS_wm
+    /// unchanged (slips fewer, multi-picks and descent collisions more); for Disperse+Grasp+,
+    /// which does not repeat a failed grasp on an unchanged scene, GS 96.3 / 95.8 → 97.1 /
+    /// 97.05 % and GS_wm 95.5 / 94.85 → 95.8 / 96.0 % at Table I's seeds 0 / 2, but MPC
+    /// 0.80 / 0.95 → 1.35 / 1.05 %: the centred plates take in more of a thin object lying on
+    /// or under the target. Turn it on where a failed grasp costs more than a double pick.
     #[serde(default)]
     pub centre_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
