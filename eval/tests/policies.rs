@@ -223,3 +223,28 @@ fn a_lying_can_is_grasped_across_its_body_not_across_an_end_corner() {
     let across = g.com_offset_m.expect("logged")[0].abs();
     assert!(g.success && across < 0.03, "{:?} {across}", g.cause);
 }
+
+#[test]
+fn the_fig7_sweep_covers_its_grid_with_valid_planners() {
+    use dispick_eval::protocols::{SWEEP_HCT_M, SWEEP_LCT_M, configs};
+    let c = configs(
+        dispick_eval::Experiment::GdiSweep,
+        10,
+        0,
+        &HeapSetup::default(),
+        None,
+    );
+    assert_eq!(c.len(), SWEEP_LCT_M.len() * SWEEP_HCT_M.len());
+    let mut labels: Vec<&str> = c.iter().map(|x| x.label.as_str()).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    assert_eq!(labels.len(), c.len(), "labels repeat");
+    // Every cell builds (LCT below half the 0.15 m opening, HCT non-negative), and the grid
+    // reaches HCT 0 and the finger length, and LCT within 5 mm of half the opening.
+    for x in &c {
+        assert!((x.make)(1).is_ok(), "{}", x.label);
+    }
+    assert_eq!(SWEEP_HCT_M[0], 0.0);
+    assert!(SWEEP_HCT_M.iter().any(|&h| h >= 0.05));
+    assert!(SWEEP_LCT_M.iter().any(|&l| l > 0.07 && l < 0.075));
+}
