@@ -225,7 +225,9 @@ pub struct FittedScreen {
     /// passes the side tests, as one that fails them. Off by default: in the simulator it
     /// cut multi-picks by a fifth and lost as many grasps to slips and empty closes
     /// (docs/EXPERIMENTS.md), and on the top-down view of a tilted camera it held good grasps
-    /// back; where a double pick costs more than a failed grasp, turn it on.
+    /// back; where a double pick costs more than a failed grasp, turn it on. On in
+    /// Disperse+Grasp+'s planner with `centre_on_segment`, whose centred plates reach more such
+    /// second surfaces (`dispick::improved_grasp_params`, session 20).
     #[serde(default)]
     pub thin_top_last: bool,
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
@@ -332,7 +334,8 @@ pub struct FittedScreen {
     /// which does not repeat a failed grasp on an unchanged scene, GS 96.3 / 95.8 → 97.1 /
     /// 97.05 % and GS_wm 95.5 / 94.85 → 95.8 / 96.0 % at Table I's seeds 0 / 2, but MPC
     /// 0.80 / 0.95 → 1.35 / 1.05 %: the centred plates take in more of a thin object lying on
-    /// or under the target. Turn it on where a failed grasp costs more than a double pick.
+    /// or under the target. With `thin_top_last` as well, MPC 1.05 / 1.00 % and GS 97.1 /
+    /// 96.95 %: both are on in Disperse+Grasp+'s planner (`dispick::improved_grasp_params`).
     #[serde(default)]
     pub centre_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
