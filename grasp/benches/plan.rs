@@ -75,6 +75,16 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
+        // Disperse+Grasp+'s (session 20, `dispick::improved_grasp_params`): centred, and the
+        // grasps that would close on a second surface last.
+        (
+            "fitted_disperse_grasp_plus",
+            Screen::Fitted(FittedScreen {
+                centre_on_segment: true,
+                thin_top_last: true,
+                ..FittedScreen::default()
+            }),
+        ),
         // The default before session 15: no sites on the segments no cluster covers, no
         // nothing-on-top rule, no long-axis rule (what the three cost the default).
         (
