@@ -44,8 +44,9 @@ fn preset_params(v: Variant) -> PickerParams {
             k_policy: KPolicy::Fixed(10),
             ..crate::grasp_optim_params()
         },
-        Variant::GraspOptimAdaptive | Variant::DisperseGrasp => crate::grasp_optim_params(),
-        Variant::DisperseGraspPlus => crate::improved_grasp_params(),
+        Variant::GraspOptimAdaptive | Variant::DisperseGrasp | Variant::DisperseGraspPlus => {
+            crate::grasp_optim_params()
+        }
     };
     let policy = match v {
         Variant::DisperseGrasp => PolicyParams::default(),
@@ -444,11 +445,12 @@ mod tests {
             p(Variant::DisperseGraspPlus).policy,
             PolicyParams::improved()
         );
+        // Disperse+Grasp+ plans as Grasp-optim-adaptive does (session 21: the centred grasps
+        // of session 20 did not carry over to another object set, docs/EXPERIMENTS.md).
         assert_eq!(
             p(Variant::DisperseGraspPlus).gdi,
-            crate::improved_grasp_params()
+            crate::grasp_optim_params()
         );
-        assert_ne!(crate::improved_grasp_params(), crate::grasp_optim_params());
         // The parameter round trip through TOML loses nothing.
         for v in Variant::ALL {
             assert_eq!(p(v), preset_params(v), "{v}");

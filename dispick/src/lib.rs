@@ -58,7 +58,7 @@ pub mod robot;
 pub use dispick_robot as robot_kinematics;
 pub use picker::{
     DecisionTrace, Picker, PickerBuilder, StageTimings, TopDownTrace, Variant, grasp_optim_params,
-    improved_grasp_params, mix_seed,
+    mix_seed,
 };
 pub use policy::{Choice, PolicyParams, Reason, RuleInput, choose, choose_with};
 pub use robot::{CameraMount, RobotCell, RobotPlan};

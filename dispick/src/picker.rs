@@ -102,9 +102,8 @@ pub enum Variant {
     /// that just failed on an unchanged scene is not tried again (push instead), at most two
     /// consecutive pushes that move nothing, an object the image border cuts pulled into view
     /// before it is grasped, and a singulating push ([`dispick_push::SingulatingPush`]) instead
-    /// of the push toward the freest point ([`PolicyParams::improved`]); its grasps are
-    /// centred on their object along the plates, and those whose plates would close on a
-    /// second surface go last ([`improved_grasp_params`]).
+    /// of the push toward the freest point ([`PolicyParams::improved`]). It plans its grasps
+    /// as Grasp-optim-adaptive does ([`grasp_optim_params`]).
     DisperseGraspPlus,
 }
 
@@ -367,31 +366,6 @@ pub fn grasp_optim_params() -> dispick_grasp::GdiParams {
         screen: dispick_grasp::Screen::Fitted(dispick_grasp::FittedScreen::default()),
         ..dispick_grasp::GdiParams::default()
     }
-}
-
-/// The GDI parameters of Disperse+Grasp+: [`grasp_optim_params`] with every cluster's grasp
-/// moved along its plates onto the line through its object's centroid
-/// ([`dispick_grasp::FittedScreen::centre_on_segment`]), and grasps whose plates would close
-/// on a second surface past a step they cannot stop above ranked behind the others
-/// ([`dispick_grasp::FittedScreen::thin_top_last`]). k-means cuts a long or a large object
-/// into pieces whose centres lie a quarter of its length from its middle, and once the plates
-/// hold, gravity turns the object about the closing line with that lever arm: a 20 cm wooden
-/// block alone was grasped 4.4–5.2 cm off its centre of mass in 18 of 20 singles, and in
-/// clutter such grasps slip in the lift. The centred plates take in more of a thin object
-/// lying on or under the target, which the second rule holds back. A centred grasp is the
-/// same on every try of an unchanged scene, which a planner without memory repeats when it
-/// fails (Grasp-optim-adaptive gained no GS_wm from centring), while Disperse+Grasp+ does not
-/// try a failed grasp again. Over the development seeds 101 / 102 and Table I's 0 / 2 (2000
-/// attempts each): GS 96.65 / 97.05 / 96.3 / 95.8 → 97.05 / 97.65 / 97.1 / 96.95 %, GS_wm
-/// +0.4 to +1.1 points, MPC 0.90 / 1.05 / 0.80 / 0.95 → 0.85 / 1.00 / 1.05 / 1.00 %
-/// (docs/EXPERIMENTS.md, session 20).
-pub fn improved_grasp_params() -> dispick_grasp::GdiParams {
-    let mut p = grasp_optim_params();
-    if let dispick_grasp::Screen::Fitted(f) = &mut p.screen {
-        f.centre_on_segment = true;
-        f.thin_top_last = true;
-    }
-    p
 }
 
 /// The seed mixer of the workspace (per-step seeds from (base seed, step)).

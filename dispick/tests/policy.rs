@@ -714,33 +714,3 @@ fn a_grasp_that_would_close_on_two_objects_pushes_them_apart_first() {
         assert!(p.validate().is_err(), "{bad}");
     }
 }
-
-#[test]
-fn disperse_grasp_plus_grasps_a_block_k_means_cut_in_two_at_its_middle() {
-    // 1 px = 5 mm: a 20 x 5 cm block, 5 cm high, alone; k = 2 cuts it into halves whose
-    // centres lie 5 cm from its middle. Disperse+Grasp+'s planner grasps the middle, the
-    // other optimised variants' planner a half's centre.
-    let frame = boxes(&[(40, 40, 80, 50)]);
-    let decide = |gdi: dispick::grasp::GdiParams| {
-        let mut pk = Picker::builder()
-            .grasp_planner(dispick::grasp::GdiPlanner::new(gdi).unwrap())
-            .estimator(dispick::kestimate::KEstimator::naive(2))
-            .policy(PolicyParams::improved())
-            .build()
-            .unwrap();
-        match pk.decide(&frame).unwrap() {
-            Decision::Grasp(g) => g,
-            d => panic!("{d:?}"),
-        }
-    };
-    let centred = decide(dispick::improved_grasp_params());
-    assert!(
-        (centred.center.u - 59.5).abs() < 1.5,
-        "{:?}",
-        centred.center
-    );
-    let piece = decide(dispick::grasp_optim_params());
-    assert!((piece.center.u - 59.5).abs() > 5.0, "{:?}", piece.center);
-    let (preset, _, _) = dispick::config::variant_params(Variant::DisperseGraspPlus);
-    assert_eq!(preset, dispick::improved_grasp_params());
-}

@@ -75,10 +75,10 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
-        // Disperse+Grasp+'s (session 20, `dispick::improved_grasp_params`): centred, and the
-        // grasps that would close on a second surface last.
+        // Session 20's Disperse+Grasp+ screen: centred, and the grasps that would close on a
+        // second surface last (named `fitted_disperse_grasp_plus` in session 20).
         (
-            "fitted_disperse_grasp_plus",
+            "fitted_centred_thin_top_last",
             Screen::Fitted(FittedScreen {
                 centre_on_segment: true,
                 thin_top_last: true,

@@ -225,9 +225,12 @@ pub struct FittedScreen {
     /// passes the side tests, as one that fails them. Off by default: in the simulator it
     /// cut multi-picks by a fifth and lost as many grasps to slips and empty closes
     /// (docs/EXPERIMENTS.md), and on the top-down view of a tilted camera it held good grasps
-    /// back; where a double pick costs more than a failed grasp, turn it on. On in
-    /// Disperse+Grasp+'s planner with `centre_on_segment`, whose centred plates reach more such
-    /// second surfaces (`dispick::improved_grasp_params`, session 20).
+    /// back; where a double pick costs more than a failed grasp, turn it on. It also holds
+    /// back good grasps on objects built of parts at different heights, whose own lower part
+    /// is such a second surface: on the shared OBJ object set (`../shared/data/objects`,
+    /// blobs of convex pieces, seed 107, 1000 attempts of Disperse+Grasp+ with
+    /// `centre_on_segment`) GS 96.5 % without it, 94.4 % with it (session 21; it was on in
+    /// Disperse+Grasp+'s planner in session 20 only).
     #[serde(default)]
     pub thin_top_last: bool,
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
@@ -335,7 +338,13 @@ pub struct FittedScreen {
     /// 97.05 % and GS_wm 95.5 / 94.85 → 95.8 / 96.0 % at Table I's seeds 0 / 2, but MPC
     /// 0.80 / 0.95 → 1.35 / 1.05 %: the centred plates take in more of a thin object lying on
     /// or under the target. With `thin_top_last` as well, MPC 1.05 / 1.00 % and GS 97.1 /
-    /// 96.95 %: both are on in Disperse+Grasp+'s planner (`dispick::improved_grasp_params`).
+    /// 96.95 %. Both were on in Disperse+Grasp+'s planner in session 20 and are off again
+    /// since session 21: on the shared OBJ object set (non-convex blobs of convex pieces) the
+    /// centroid line often crosses a knob or a lower part of the object, and Disperse+Grasp+
+    /// fell from GS 97.0 / 97.3 % to 95.6 / 94.4 % (seeds 105 / 107, 1000 attempts), 96.5 %
+    /// at seed 107 with centring alone; a limit on the level the move may reach (1 cm) kept
+    /// 96.0 % there and lost the gain on the default mix (development seed 102: 97.05 →
+    /// 96.75 %; docs/EXPERIMENTS.md, session 21).
     #[serde(default)]
     pub centre_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
