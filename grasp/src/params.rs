@@ -225,12 +225,9 @@ pub struct FittedScreen {
     /// passes the side tests, as one that fails them. Off by default: in the simulator it
     /// cut multi-picks by a fifth and lost as many grasps to slips and empty closes
     /// (docs/EXPERIMENTS.md), and on the top-down view of a tilted camera it held good grasps
-    /// back; where a double pick costs more than a failed grasp, turn it on. It also holds
-    /// back good grasps on objects built of parts at different heights, whose own lower part
-    /// is such a second surface: on the shared OBJ object set (`../shared/data/objects`,
-    /// blobs of convex pieces, seed 107, 1000 attempts of Disperse+Grasp+ with
-    /// `centre_on_segment`) GS 96.5 % without it, 94.4 % with it (session 21; it was on in
-    /// Disperse+Grasp+'s planner in session 20 only).
+    /// back, as it does on objects built of parts at different heights, whose own lower part
+    /// is such a second surface (the shared OBJ object set, session 21). Where a double pick
+    /// costs more than a failed grasp, turn it on.
     #[serde(default)]
     pub thin_top_last: bool,
     /// Top of the pile first: among the first `rise_checks` candidates that pass the side
@@ -327,24 +324,14 @@ pub struct FittedScreen {
     /// 1 cm (ground truth, `com_offset_m` in the trial records; docs/EXPERIMENTS.md,
     /// session 14). The centring along the plates that the screen already does
     /// (`centre_search_m`) needs both ends of the run at fingertip level in reach, which a
-    /// touching neighbour or a long object denies. Off by default: it made things worse on
-    /// the development heaps (GS 95.2 → 93.6 and 94.6 → 94.2 %, descent collisions 14 → 29 /
-    /// 30, failures right after a failure 15 → 52 / 21 → 32): the lever arm marks the hard
-    /// objects rather than causing their failures, and the centred grasp is the same on
-    /// every try. Re-measured in session 20 on the later planner (docs/EXPERIMENTS.md): for
-    /// Grasp-optim-adaptive GS 95.8 / 95.6 → 96.3 / 96.1 % at the development seeds with GS_wm
-    /// unchanged (slips fewer, multi-picks and descent collisions more); for Disperse+Grasp+,
-    /// which does not repeat a failed grasp on an unchanged scene, GS 96.3 / 95.8 → 97.1 /
-    /// 97.05 % and GS_wm 95.5 / 94.85 → 95.8 / 96.0 % at Table I's seeds 0 / 2, but MPC
-    /// 0.80 / 0.95 → 1.35 / 1.05 %: the centred plates take in more of a thin object lying on
-    /// or under the target. With `thin_top_last` as well, MPC 1.05 / 1.00 % and GS 97.1 /
-    /// 96.95 %. Both were on in Disperse+Grasp+'s planner in session 20 and are off again
-    /// since session 21: on the shared OBJ object set (non-convex blobs of convex pieces) the
-    /// centroid line often crosses a knob or a lower part of the object, and Disperse+Grasp+
-    /// fell from GS 97.0 / 97.3 % to 95.6 / 94.4 % (seeds 105 / 107, 1000 attempts), 96.5 %
-    /// at seed 107 with centring alone; a limit on the level the move may reach (1 cm) kept
-    /// 96.0 % there and lost the gain on the default mix (development seed 102: 97.05 →
-    /// 96.75 %; docs/EXPERIMENTS.md, session 21).
+    /// touching neighbour or a long object denies. Off by default (measured in sessions 14,
+    /// 20 and 21, docs/EXPERIMENTS.md): a planner without memory repeats a centred grasp that
+    /// fails (Grasp-optim-adaptive gained no GS_wm); Disperse+Grasp+, which does not, gained
+    /// 0.4–1.15 points of GS on the default mix (with `thin_top_last` against the thin objects
+    /// the centred plates take in) and lost 1.4–2.9 on the shared OBJ object set, whose
+    /// non-convex objects put a knob or another part of the object on the centroid line. For
+    /// convex objects (boxes, cans, blocks) and a rule that does not repeat a failed grasp,
+    /// turn it on.
     #[serde(default)]
     pub centre_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
