@@ -318,6 +318,18 @@ pub struct CycleParams {
     pub push_speed_m_s: f64,
     /// Lift after the push (m). Default 0.15.
     pub push_retreat_m: f64,
+    /// A push closes the gripper while the arm moves from home to above the push's start, and
+    /// opens it while the arm returns home: the gripper holds nothing, so its commands need not
+    /// wait for the arm, and only the part of a gripper motion that outlasts the arm's move
+    /// adds to the cycle. Default true; false = each waits for the other (a gripper whose
+    /// commands block). A pick's close and open always wait: the close needs the fingers at
+    /// the grasp pose, the release needs the arm at the drop pose.
+    #[serde(default = "overlap_by_default")]
+    pub overlap_push_gripper: bool,
+}
+
+fn overlap_by_default() -> bool {
+    true
 }
 
 impl Default for CycleParams {
@@ -329,6 +341,7 @@ impl Default for CycleParams {
             gripper_open_s: 0.5,
             push_speed_m_s: 0.10,
             push_retreat_m: 0.15,
+            overlap_push_gripper: true,
         }
     }
 }
@@ -367,13 +380,14 @@ pub enum StepKind {
     ToAbove,
     /// Linear descent to the grasp pose or to push height.
     Descend,
-    /// Gripper closing.
+    /// Gripper closing (in a push: the seconds it outlasts the move to above, see
+    /// [`CycleParams::overlap_push_gripper`]).
     CloseGripper,
     /// Linear lift after the grasp.
     Lift,
     /// Joint move to the drop pose.
     ToDrop,
-    /// Gripper opening.
+    /// Gripper opening (in a push: the seconds it outlasts the move home).
     OpenGripper,
     /// Joint move back to home (the camera capture pose).
     ToHome,
@@ -677,7 +691,9 @@ impl UrMotionModel {
         self.best_of_yaws(grasp, |pose, q_above| self.pick_from(pose, q_above))
     }
 
-    /// Time of a full push: close → home → above start → down → push → retreat → home → open.
+    /// Time of a full push: close → home → above start → down → push → retreat → home → open
+    /// (with [`CycleParams::overlap_push_gripper`], the close and the open during the joint
+    /// moves; their steps then hold only the seconds that outlast the move).
     pub fn push_cycle(&self, push: &PushPath) -> Result<CycleTime> {
         push.validate()?;
         let start = TopDownPose::new(push.start_m, push.yaw_rad())?;
@@ -764,11 +780,17 @@ impl UrMotionModel {
         let c = &self.config.cycle;
         let l = &self.config.limits;
         let mut out = CycleTime::new(start.yaw_rad, *q_above);
-        out.push(StepKind::CloseGripper, c.gripper_close_s);
-        out.push(
-            StepKind::ToAbove,
-            JointMove::plan(&self.home, q_above, l)?.duration(),
-        );
+        let to_above = JointMove::plan(&self.home, q_above, l)?.duration();
+        // With the overlap the gripper closes during the move; what outlasts it is waited for.
+        let hidden = |gripper_s: f64, move_s: f64| {
+            if c.overlap_push_gripper {
+                (gripper_s - move_s).max(0.0)
+            } else {
+                gripper_s
+            }
+        };
+        out.push(StepKind::CloseGripper, hidden(c.gripper_close_s, to_above));
+        out.push(StepKind::ToAbove, to_above);
         let down = linear_move(&self.kin, l, q_above, &start.to_isometry(), None)?;
         out.push(StepKind::Descend, down.duration_s);
         let stroke = linear_move(
@@ -782,11 +804,9 @@ impl UrMotionModel {
         let up = end.raised(c.push_retreat_m);
         let retreat = linear_move(&self.kin, l, &stroke.end_joints, &up.to_isometry(), None)?;
         out.push(StepKind::Retreat, retreat.duration_s);
-        out.push(
-            StepKind::ToHome,
-            JointMove::plan(&retreat.end_joints, &self.home, l)?.duration(),
-        );
-        out.push(StepKind::OpenGripper, c.gripper_open_s);
+        let to_home = JointMove::plan(&retreat.end_joints, &self.home, l)?.duration();
+        out.push(StepKind::ToHome, to_home);
+        out.push(StepKind::OpenGripper, hidden(c.gripper_open_s, to_home));
         Ok(out)
     }
 }

@@ -311,6 +311,22 @@ fn push_cycle_has_every_step_and_scales_with_length() {
     assert!((b.seconds_of(StepKind::Push) - stroke).abs() < 1e-6);
     assert!(b.seconds_of(StepKind::Push) > a.seconds_of(StepKind::Push));
     assert_eq!(m.push_seconds(&long).unwrap(), b.total_s);
+    // The gripper moves while the arm does: the joint moves (over a second here) hide the
+    // 0.5 s close and open; a blocking gripper adds both.
+    assert!(b.seconds_of(StepKind::ToAbove) > m.config().cycle.gripper_close_s);
+    assert_eq!(b.seconds_of(StepKind::CloseGripper), 0.0);
+    assert_eq!(b.seconds_of(StepKind::OpenGripper), 0.0);
+    let mut cfg = m.config().clone();
+    cfg.cycle.overlap_push_gripper = false;
+    let blocking = UrMotionModel::new(cfg).unwrap().push_cycle(&long).unwrap();
+    let g = m.config().cycle.gripper_close_s + m.config().cycle.gripper_open_s;
+    assert!((blocking.total_s - b.total_s - g).abs() < 1e-9);
+    // A close slower than the move adds what outlasts it.
+    let mut cfg = m.config().clone();
+    cfg.cycle.gripper_close_s = 10.0;
+    let slow = UrMotionModel::new(cfg).unwrap().push_cycle(&long).unwrap();
+    let extra = 10.0 - b.seconds_of(StepKind::ToAbove);
+    assert!((slow.seconds_of(StepKind::CloseGripper) - extra).abs() < 1e-9);
     assert!(PushPath::new(Point3::new(0.0, 0.0, f64::NAN), Point3::origin()).is_err());
 }
 
