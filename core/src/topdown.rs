@@ -1708,6 +1708,7 @@ mod tests {
             cluster: 0,
             grasp_depth_m: None,
             second_object_share: None,
+            fits_sides: None,
         };
         let (real, pose) = view.map_grasp(&cand, frame.intrinsics()).unwrap();
         // Back on the box top centre (4 cm above the table, on the optical axis).

@@ -59,6 +59,11 @@ pub struct GraspCandidate {
     /// fitted screen with its one-object rule on); `None` otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub second_object_share: Option<f64>,
+    /// Whether the plates meet steep sides around one surface — the side tests of the GDI
+    /// planner's fitted screen, which ranks the candidates that pass them first — when the
+    /// planner tested it; `None` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fits_sides: Option<bool>,
 }
 
 impl GraspCandidate {
@@ -105,6 +110,7 @@ impl GraspCandidate {
             cluster: 0,
             grasp_depth_m: None,
             second_object_share: None,
+            fits_sides: None,
         })
     }
 

@@ -468,6 +468,34 @@ impl Picker {
         (moved, leading)
     }
 
+    /// The first of `candidates` (ranking order, repeats left out) that the improved rule
+    /// would grasp without a push: footprints free, plates on steep sides around one surface
+    /// (when the planner tests it), its object inside the image, one object between the plates
+    /// (`free_grasp_before_push`).
+    fn free_grasp(
+        &self,
+        frame: &RgbdFrame,
+        candidates: &[GraspCandidate],
+    ) -> Result<Option<usize>> {
+        let p = &self.params;
+        let Some(g) = p.clear_gdi else {
+            return Ok(None);
+        };
+        for (j, c) in candidates.iter().enumerate() {
+            let one_object = p
+                .push_two_objects
+                .is_none_or(|t| c.second_object_share.is_none_or(|s| s <= t));
+            if c.gdi >= g
+                && c.fits_sides != Some(false)
+                && one_object
+                && !(p.pull_border_cut && border_cut(frame, c, p.pull_border_within_m)?)
+            {
+                return Ok(Some(j));
+            }
+        }
+        Ok(None)
+    }
+
     /// The robot cell, when decisions are turned into robot motion.
     pub fn robot_cell(&self) -> Option<&crate::robot::RobotCell> {
         self.robot.as_ref()
@@ -693,6 +721,22 @@ impl Picker {
             && share > t
         {
             (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::TwoObjects, i);
+        }
+        // A push chosen for want of a clean grasp among the top N waits while a candidate
+        // further down needs none.
+        if let Choice::Push(Some(_)) = choice
+            && self.params.free_grasp_before_push
+            && matches!(
+                reason,
+                Reason::SparseBlocked
+                    | Reason::AllCluttered
+                    | Reason::BorderCut
+                    | Reason::TwoObjects
+            )
+            && let Some(j) =
+                self.free_grasp(frame, &candidates[..candidates.len() - repeats_demoted])?
+        {
+            (choice, reason) = (Choice::Grasp(j), Reason::FreeGraspFirst);
         }
         self.pending_grasp = None;
         let (mut decision, mut chosen) = match choice {

@@ -79,6 +79,18 @@ pub struct PolicyParams {
     /// paper's rule).
     #[serde(default)]
     pub push_two_objects: Option<f64>,
+    /// With `clear_gdi`: before a push chosen for want of a clean grasp among the top N
+    /// ([`Reason::SparseBlocked`], [`Reason::AllCluttered`], [`Reason::BorderCut`],
+    /// [`Reason::TwoObjects`]), grasp the best-ranked candidate anywhere in the ranking that
+    /// needs no push — footprints free (GDI ≥ `clear_gdi`), the plates on steep sides around one
+    /// surface (`GraspCandidate::fits_sides`, when the planner tests it), not a repeat of a grasp that just
+    /// failed, its object not cut by the image border (with `pull_border_cut`), no second
+    /// object between the plates (with `push_two_objects`) — and push only when there is none
+    /// ([`Reason::FreeGraspFirst`]). In clutter removal the push can wait: grasping the other
+    /// objects often frees the blocked one, and a push costs about three quarters of a pick's
+    /// robot time (false = the paper's rule, which looks at the top N only).
+    #[serde(default)]
+    pub free_grasp_before_push: bool,
 }
 
 fn default_pull_border_within() -> f64 {
@@ -103,6 +115,7 @@ impl Default for PolicyParams {
             pull_border_cut: false,
             pull_border_within_m: default_pull_border_within(),
             push_two_objects: None,
+            free_grasp_before_push: false,
         }
     }
 }
@@ -235,6 +248,9 @@ pub enum Reason {
     /// The chosen grasp would close on a second object: push them apart first
     /// (`push_two_objects`).
     TwoObjects,
+    /// The rule chose a push, but a candidate further down the ranking needs none: grasp it
+    /// first (`free_grasp_before_push`).
+    FreeGraspFirst,
 }
 
 /// What the rule decided.

@@ -714,3 +714,116 @@ fn a_grasp_that_would_close_on_two_objects_pushes_them_apart_first() {
         assert!(p.validate().is_err(), "{bad}");
     }
 }
+
+/// Candidates at fixed pixels with the given GDI and second-object share (a negative share:
+/// none measured, and the plates meet no steep sides).
+struct Scored(Vec<(Pixel, f64, f64)>);
+
+impl GraspPlanner for Scored {
+    fn plan(&self, frame: &RgbdFrame, ctx: &PlanContext) -> Result<Vec<GraspCandidate>> {
+        let at: Vec<Pixel> = self.0.iter().map(|c| c.0).collect();
+        let mut out = Fixed(at).plan(frame, ctx)?;
+        for (c, &(_, gdi, share)) in out.iter_mut().zip(&self.0) {
+            (c.gdi, c.second_object_share, c.fits_sides) = match share {
+                s if s < 0.0 => (gdi, None, Some(false)),
+                s => (gdi, Some(s), Some(true)),
+            };
+        }
+        Ok(out)
+    }
+}
+
+#[test]
+fn a_push_waits_while_a_grasp_further_down_needs_none() {
+    // 1 px = 5 mm: four boxes inside the image; a sparse scene (global clutter 2 < 3).
+    let frame = boxes(&[
+        (20, 20, 35, 35),
+        (45, 20, 60, 35),
+        (20, 45, 35, 60),
+        (45, 45, 60, 60),
+    ]);
+    let p = PolicyParams {
+        t_global: 3.0,
+        t_local: 3.0,
+        free_grasp_before_push: true,
+        ..PolicyParams::improved()
+    };
+    let make = |p: PolicyParams, cands: Vec<(Pixel, f64, f64)>| {
+        Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 2.0,
+                hot: None,
+            })
+            .grasp_planner(Scored(cands))
+            .estimator(CountingK(Arc::new(AtomicUsize::new(0))))
+            .push_planner(dispick::push::SingulatingPush::default())
+            .policy(p)
+            .build()
+            .unwrap()
+    };
+    let at = [
+        Pixel::new(27.0, 27.0),
+        Pixel::new(52.0, 27.0),
+        Pixel::new(27.0, 52.0),
+        Pixel::new(52.0, 52.0),
+    ];
+    // The top three touch something; the fourth is free.
+    let blocked_top = vec![
+        (at[0], 90.0, 0.0),
+        (at[1], 95.0, 0.0),
+        (at[2], 80.0, 0.0),
+        (at[3], 100.0, 0.0),
+    ];
+    let (d, t) = make(p, blocked_top.clone()).decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::FreeGraspFirst);
+    assert_eq!(t.chosen, Some(3));
+    assert!(
+        matches!(&d, Decision::Grasp(c) if c.center == at[3]),
+        "{d:?}"
+    );
+    // Off (the paper's rule looks at the top N only): the push.
+    let off = PolicyParams {
+        free_grasp_before_push: false,
+        ..p
+    };
+    let (d, t) = make(off, blocked_top.clone())
+        .decide_traced(&frame)
+        .unwrap();
+    assert_eq!(t.reason, Reason::SparseBlocked);
+    assert!(matches!(d, Decision::Push(_)), "{d:?}");
+    // A free candidate whose plates meet no steep sides (the planner ranked it behind those
+    // that do) is no grasp to wait on.
+    let mut loose = blocked_top.clone();
+    loose[3].2 = -1.0;
+    let (d, t) = make(p, loose).decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::SparseBlocked);
+    assert!(matches!(d, Decision::Push(_)), "{d:?}");
+    // A free candidate whose plates would close on two objects needs a push too: none waits.
+    let mut two = blocked_top.clone();
+    two[3].2 = 0.5;
+    let (d, t) = make(p, two).decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::SparseBlocked);
+    assert!(matches!(d, Decision::Push(_)), "{d:?}");
+    // The chosen grasp would close on two objects: a free one-object grasp further down first.
+    let mut first_two = blocked_top;
+    first_two[0] = (at[0], 100.0, 0.5);
+    let (d, t) = make(p, first_two.clone()).decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::FreeGraspFirst);
+    assert!(
+        matches!(&d, Decision::Grasp(c) if c.center == at[3]),
+        "{d:?}"
+    );
+    let (_, t) = make(off, first_two).decide_traced(&frame).unwrap();
+    assert_eq!(t.reason, Reason::TwoObjects);
+    // Without `clear_gdi` there is no test of a free grasp: the option does nothing.
+    let (_, t) = make(
+        PolicyParams {
+            clear_gdi: None,
+            ..p
+        },
+        vec![(at[0], 90.0, 0.5), (at[3], 100.0, 0.0)],
+    )
+    .decide_traced(&frame)
+    .unwrap();
+    assert_eq!(t.reason, Reason::TwoObjects);
+}

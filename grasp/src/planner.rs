@@ -1003,7 +1003,16 @@ impl GdiPlanner {
                 top_of_pile_first(frame, f, p.center_depth_radius, &mut s.ranked, &mut s.rise);
             }
         }
-        let out: Vec<GraspCandidate> = s.ranked.drain(..).map(|r| r.cand).collect();
+        let fitted = matches!(p.screen, Screen::Fitted(_));
+        let out: Vec<GraspCandidate> = s
+            .ranked
+            .drain(..)
+            .map(|r| {
+                let mut c = r.cand;
+                c.fits_sides = fitted.then_some(r.passes);
+                c
+            })
+            .collect();
 
         let diag = want_diag.then(|| GdiDiagnostics {
             object_mask: mask,

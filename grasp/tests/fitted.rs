@@ -1127,3 +1127,43 @@ fn the_across_axis_elongation_is_validated() {
         ..FittedScreen::default()
     }));
 }
+
+#[test]
+fn candidates_say_whether_their_plates_meet_steep_sides() {
+    // A 6 cm x 8 cm block, and a low dome 8 cm across whose flanks rise gently: no rectangle
+    // on the dome meets steep sides.
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in 0..H {
+        for u in 0..W {
+            let (du, dv) = (u as f32 - 80.0, v as f32 - 120.0);
+            let r = (du * du + dv * dv).sqrt() / 20.0;
+            let i = (v * W + u) as usize;
+            if r < 1.0 {
+                z[i] = TABLE - 0.03 * (1.0 - r * r);
+            }
+            if (220..250).contains(&u) && (100..140).contains(&v) {
+                z[i] = TABLE - 0.04;
+            }
+        }
+    }
+    let f = height_field(z);
+    let fitted = six_angles(FittedScreen::default(), 2)
+        .plan(&f, &PlanContext { k: 2, seed: 3 })
+        .unwrap();
+    let flags: Vec<bool> = fitted.iter().map(|c| c.fits_sides.unwrap()).collect();
+    assert!(flags[0], "{:?}", fitted[0]);
+    assert!(flags.contains(&false), "{flags:?}");
+    // The fitted screen ranks every candidate that meets them first.
+    let first_loose = flags.iter().position(|&b| !b).unwrap();
+    assert!(flags[first_loose..].iter().all(|&b| !b), "{flags:?}");
+    // The paper's screen has no side test.
+    let paper = GdiPlanner::new(GdiParams {
+        k_policy: KPolicy::Fixed(2),
+        ..GdiParams::default()
+    })
+    .unwrap()
+    .plan(&f, &PlanContext { k: 2, seed: 3 })
+    .unwrap();
+    assert!(!paper.is_empty());
+    assert!(paper.iter().all(|c| c.fits_sides.is_none()));
+}
