@@ -48,6 +48,9 @@ pub struct CandidateJson {
     /// planner measured it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub second_object_share: Option<f64>,
+    /// Whether the plates meet steep sides around one surface (when the planner tested it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fits_sides: Option<bool>,
 }
 
 impl From<&GraspCandidate> for CandidateJson {
@@ -66,6 +69,7 @@ impl From<&GraspCandidate> for CandidateJson {
             cluster: c.cluster,
             grasp_depth_m: c.grasp_depth_m,
             second_object_share: c.second_object_share,
+            fits_sides: c.fits_sides,
         }
     }
 }

@@ -545,6 +545,12 @@ impl Grasp {
     fn second_object_share(&self) -> Option<f64> {
         self.c.second_object_share
     }
+    /// Whether the plates meet steep sides around one surface (the fitted screen's side
+    /// tests), when the planner tested it.
+    #[getter]
+    fn fits_sides(&self) -> Option<bool> {
+        self.c.fits_sides
+    }
     /// The grasp as ``dispick plan --json`` prints it.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &dispick::document::CandidateJson::from(&self.c))

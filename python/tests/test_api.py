@@ -72,6 +72,7 @@ def test_decision_object(sim_frame):
         assert list(g.point_camera_m) == doc["grasp"]["point_camera_m"]
         assert g.second_object_share == doc["grasp"].get("second_object_share")
         assert g.second_object_share is None or 0.0 <= g.second_object_share <= 1.0
+        assert g.fits_sides == doc["grasp"].get("fits_sides")
     assert doc["frame"] == {"width": 640, "height": 480}
     assert doc["workspace"]["mode"] == "rect"
     assert doc["workspace"]["bounds_px"] == list(workspace)
