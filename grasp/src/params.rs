@@ -334,6 +334,14 @@ pub struct FittedScreen {
     /// turn it on.
     #[serde(default)]
     pub centre_on_segment: bool,
+    /// Closing angles from the object under the cluster centre: with
+    /// [`AngleMode::ClusterAxes`], the axes come from the second moments of the cluster's
+    /// samples on the depth-connected segment (`segment_step_m`) under its centre instead of
+    /// all its samples. When k is below the number of objects in view, a cluster takes in
+    /// parts of two objects and its axes are neither's: the plates then close diagonally
+    /// across a box's corner and it turns out of them (false = the cluster's axes).
+    #[serde(default)]
+    pub axes_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side
     /// tests but closes within 45° of the major axis of its depth-connected segment
     /// (`segment_step_m`), when that segment is at least this many times longer than it is
@@ -552,6 +560,7 @@ impl Default for FittedScreen {
             segment_sites: false,
             uncovered_sites_m2: default_uncovered_sites(),
             centre_on_segment: false,
+            axes_on_segment: false,
             max_on_top: default_max_on_top(),
             long_axis_late: default_long_axis_late(),
             across_axis_late: 0.0,

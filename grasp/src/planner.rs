@@ -558,8 +558,10 @@ impl GdiPlanner {
         let mut have_moments = false;
         s.sites.clear();
         let centre_seg = fitted_screen.is_some_and(|f| f.centre_on_segment);
+        let axes_seg = fitted_screen.is_some_and(|f| f.axes_on_segment)
+            && p.angle_mode == AngleMode::ClusterAxes;
         if let Some(f) = fitted_screen
-            && (f.segment_sites || f.uncovered_sites_m2 > 0.0 || skip_cut || centre_seg)
+            && (f.segment_sites || f.uncovered_sites_m2 > 0.0 || skip_cut || centre_seg || axes_seg)
         {
             label_segments(frame, &mask, f, &mut s.segments);
             labelled = true;
@@ -722,7 +724,14 @@ impl GdiPlanner {
                             c,
                             &mask,
                         );
-                        (cu, cv, major_axis(&s.moments[c]))
+                        let major = if axes_seg && pass == 0 {
+                            let l = s.segments.label_at(rounded(Pixel::new(cu, cv)));
+                            segment_axis(&s.points, &s.clustering.labels, c, &s.segments, l)
+                                .unwrap_or_else(|| major_axis(&s.moments[c]))
+                        } else {
+                            major_axis(&s.moments[c])
+                        };
+                        (cu, cv, major)
                     }
                 };
                 let c = site.map_or(c, |(_, st)| st.cluster);
@@ -1362,6 +1371,28 @@ fn band_pixels(
 }
 
 /// The pixel holding `p` (rounded), as signed coordinates.
+/// The major axis of cluster `c`'s samples on segment `l` (`None` when fewer than three lie on
+/// it, or `l` is no segment).
+fn segment_axis(
+    points: &[[f32; 2]],
+    labels: &[usize],
+    c: usize,
+    segments: &Segments,
+    l: u32,
+) -> Option<f64> {
+    if l == NONE {
+        return None;
+    }
+    let mut m = [0.0; 6];
+    for (pt, &lc) in points.iter().zip(labels) {
+        let (u, v) = (pt[0] as f64, pt[1] as f64);
+        if lc == c && segments.label_at(rounded(Pixel::new(u, v))) == l {
+            add_moments(&mut m, u, v);
+        }
+    }
+    (m[0] >= 3.0).then(|| major_axis(&m))
+}
+
 fn rounded(p: Pixel) -> (i64, i64) {
     (p.u.round() as i64, p.v.round() as i64)
 }

@@ -1167,3 +1167,61 @@ fn candidates_say_whether_their_plates_meet_steep_sides() {
     assert!(!paper.is_empty());
     assert!(paper.iter().all(|c| c.fits_sides.is_none()));
 }
+
+#[test]
+fn axes_on_segment_close_square_on_the_object_under_the_centre() {
+    // A 6 × 9 cm box (30 × 45 px) turned 45°, and far from it a 4 cm cube: one cluster
+    // (k = 1) takes in both, and its axes follow the line between them, not the box's sides.
+    let (s, c) = 45f64.to_radians().sin_cos();
+    let mut z = vec![TABLE; (W * H) as usize];
+    for v in 0..H {
+        for u in 0..W {
+            let (du, dv) = (u as f64 - 110.0, v as f64 - 130.0);
+            let (along, across) = (du * c + dv * s, -du * s + dv * c);
+            let i = (v * W + u) as usize;
+            if along.abs() <= 22.5 && across.abs() <= 15.0 {
+                z[i] = TABLE - 0.03;
+            }
+            if (230..250).contains(&u) && (40..60).contains(&v) {
+                z[i] = TABLE - 0.04;
+            }
+        }
+    }
+    let f = height_field(z);
+    let on_box = |g: &GraspCandidate| {
+        let (du, dv) = (g.center.u - 110.0, g.center.v - 130.0);
+        du.hypot(dv) < 30.0
+    };
+    // How far the closing axis is from square to the box's sides (45° or 135°), degrees.
+    let off_square = |g: &GraspCandidate| {
+        let d = (g.angle_rad.to_degrees() - 45.0).rem_euclid(90.0);
+        d.min(90.0 - d)
+    };
+    let plan = |axes_on_segment: bool| {
+        GdiPlanner::new(GdiParams {
+            screen: Screen::Fitted(FittedScreen {
+                axes_on_segment,
+                ..FittedScreen::default()
+            }),
+            hct_m: 0.005,
+            k_policy: KPolicy::Fixed(1),
+            ..GdiParams::default()
+        })
+        .unwrap()
+        .plan(&f, &PlanContext { k: 1, seed: 3 })
+        .unwrap()
+    };
+    let off: Vec<GraspCandidate> = plan(false).into_iter().filter(on_box).collect();
+    let on: Vec<GraspCandidate> = plan(true).into_iter().filter(on_box).collect();
+    assert!(!off.is_empty() && !on.is_empty(), "{off:?} {on:?}");
+    let squarest = |cs: &[GraspCandidate]| cs.iter().map(off_square).fold(f64::MAX, f64::min);
+    assert!(
+        squarest(&off) > 10.0,
+        "{:?}",
+        off.iter()
+            .map(|g| g.angle_rad.to_degrees())
+            .collect::<Vec<_>>()
+    );
+    // The box's own samples: square to its sides (within the sampling's few degrees).
+    assert!(off_square(&on[0]) < 5.0, "{:?}", on[0]);
+}
