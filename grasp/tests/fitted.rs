@@ -769,8 +769,20 @@ fn plates_close_on_one_object_first() {
 /// A `len` × `wid` pixel bar of height `height` centred at (`cu`, `cv`), its long axis at
 /// `deg` degrees from the image u axis.
 fn rotated_bar(cu: f64, cv: f64, len: f64, wid: f64, deg: f64, height: f32) -> RgbdFrame {
-    let (s, c) = deg.to_radians().sin_cos();
     let mut z = vec![TABLE; (W * H) as usize];
+    draw_rotated_bar(&mut z, (cu, cv), (len, wid), deg, height);
+    height_field(z)
+}
+
+/// Draws the bar of [`rotated_bar`] into the `W x H` depth buffer `z`.
+fn draw_rotated_bar(
+    z: &mut [f32],
+    (cu, cv): (f64, f64),
+    (len, wid): (f64, f64),
+    deg: f64,
+    height: f32,
+) {
+    let (s, c) = deg.to_radians().sin_cos();
     for v in 0..H {
         for u in 0..W {
             let (du, dv) = (u as f64 - cu, v as f64 - cv);
@@ -780,7 +792,6 @@ fn rotated_bar(cu: f64, cv: f64, len: f64, wid: f64, deg: f64, height: f32) -> R
             }
         }
     }
-    height_field(z)
 }
 
 #[test]
@@ -1170,27 +1181,16 @@ fn candidates_say_whether_their_plates_meet_steep_sides() {
 
 #[test]
 fn axes_on_segment_close_square_on_the_object_under_the_centre() {
-    // A 6 × 9 cm box (30 × 45 px) turned 45°, and far from it a 4 cm cube: one cluster
-    // (k = 1) takes in both, and its axes follow the line between them, not the box's sides.
-    let (s, c) = 45f64.to_radians().sin_cos();
+    // A 6 × 12 cm box (30 × 60 px) turned 45°, and 28 cm from it, 22.5° off its long axis, a
+    // 4 cm cube: one cluster (k = 1) takes in both, and its axes follow the line between
+    // them, not the box's sides.
     let mut z = vec![TABLE; (W * H) as usize];
-    for v in 0..H {
-        for u in 0..W {
-            let (du, dv) = (u as f64 - 110.0, v as f64 - 130.0);
-            let (along, across) = (du * c + dv * s, -du * s + dv * c);
-            let i = (v * W + u) as usize;
-            if along.abs() <= 22.5 && across.abs() <= 15.0 {
-                z[i] = TABLE - 0.03;
-            }
-            if (230..250).contains(&u) && (40..60).contains(&v) {
-                z[i] = TABLE - 0.04;
-            }
-        }
-    }
+    draw_rotated_bar(&mut z, (100.0, 100.0), (60.0, 30.0), 45.0, 0.03);
+    draw_rotated_bar(&mut z, (230.0, 154.0), (20.0, 20.0), 0.0, 0.04);
     let f = height_field(z);
     let on_box = |g: &GraspCandidate| {
-        let (du, dv) = (g.center.u - 110.0, g.center.v - 130.0);
-        du.hypot(dv) < 30.0
+        let (du, dv) = (g.center.u - 100.0, g.center.v - 100.0);
+        du.hypot(dv) < 35.0
     };
     // How far the closing axis is from square to the box's sides (45° or 135°), degrees.
     let off_square = |g: &GraspCandidate| {
