@@ -75,6 +75,15 @@ fn plan(c: &mut Criterion) {
                 ..FittedScreen::default()
             }),
         ),
+        // Session 22's opt-in: closing angles from the cluster's samples on the object under
+        // its centre.
+        (
+            "fitted_axes_on_segment",
+            Screen::Fitted(FittedScreen {
+                axes_on_segment: true,
+                ..FittedScreen::default()
+            }),
+        ),
         // Session 20's Disperse+Grasp+ screen: centred, and the grasps that would close on a
         // second surface last (named `fitted_disperse_grasp_plus` in session 20).
         (
