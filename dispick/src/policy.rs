@@ -82,13 +82,16 @@ pub struct PolicyParams {
     /// With `clear_gdi`: before a push chosen for want of a clean grasp among the top N
     /// ([`Reason::SparseBlocked`], [`Reason::AllCluttered`], [`Reason::BorderCut`],
     /// [`Reason::TwoObjects`]), grasp the best-ranked candidate anywhere in the ranking that
-    /// needs no push — footprints free (GDI ≥ `clear_gdi`), the plates on steep sides around one
-    /// surface (`GraspCandidate::fits_sides`, when the planner tests it), not a repeat of a grasp that just
-    /// failed, its object not cut by the image border (with `pull_border_cut`), no second
-    /// object between the plates (with `push_two_objects`) — and push only when there is none
-    /// ([`Reason::FreeGraspFirst`]). In clutter removal the push can wait: grasping the other
-    /// objects often frees the blocked one, and a push costs about three quarters of a pick's
-    /// robot time (false = the paper's rule, which looks at the top N only).
+    /// needs no push — footprints free (GDI ≥ `clear_gdi`), the plates on steep sides around
+    /// one surface (`GraspCandidate::fits_sides`, when the planner tests it), not a repeat of
+    /// a grasp that just failed, its object not cut by the image border (with
+    /// `pull_border_cut`), no second object between the plates (with `push_two_objects`) — and
+    /// push only when there is none ([`Reason::FreeGraspFirst`]): grasping the other objects
+    /// often frees the blocked one, and a push costs about 60 % of a pick's robot time. Off by
+    /// default and in `improved()`: on the development heaps (seeds 101–104, Disperse+Grasp+,
+    /// 2000 attempts each) it took a fifth of the pushes away, GS 96.81 → 96.63 %, MPPH
+    /// 375.0 → 375.8 — the grasps it chose succeeded 86–93 % of the time (docs/EXPERIMENTS.md,
+    /// session 22). False = the paper's rule, which looks at the top N only.
     #[serde(default)]
     pub free_grasp_before_push: bool,
 }

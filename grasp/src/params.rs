@@ -339,7 +339,10 @@ pub struct FittedScreen {
     /// samples on the depth-connected segment (`segment_step_m`) under its centre instead of
     /// all its samples. When k is below the number of objects in view, a cluster takes in
     /// parts of two objects and its axes are neither's: the plates then close diagonally
-    /// across a box's corner and it turns out of them (false = the cluster's axes).
+    /// across a box's corner and it turns out of them. Off by default: on the development
+    /// heaps (seeds 101–104, Disperse+Grasp+, 2000 attempts each) GS 96.81 → 96.69 % pooled,
+    /// within noise — a grasp fails no more often when k is below the object count
+    /// (docs/EXPERIMENTS.md, session 22). False = the cluster's axes.
     #[serde(default)]
     pub axes_on_segment: bool,
     /// Closing across a long object before closing along it: a grasp that passes the side

@@ -1370,7 +1370,6 @@ fn band_pixels(
         })
 }
 
-/// The pixel holding `p` (rounded), as signed coordinates.
 /// The major axis of cluster `c`'s samples on segment `l` (`None` when fewer than three lie on
 /// it, or `l` is no segment).
 fn segment_axis(
@@ -1393,6 +1392,7 @@ fn segment_axis(
     (m[0] >= 3.0).then(|| major_axis(&m))
 }
 
+/// The pixel holding `p` (rounded), as signed coordinates.
 fn rounded(p: Pixel) -> (i64, i64) {
     (p.u.round() as i64, p.v.round() as i64)
 }
