@@ -477,23 +477,34 @@ impl Picker {
         frame: &RgbdFrame,
         candidates: &[GraspCandidate],
     ) -> Result<Option<usize>> {
-        let p = &self.params;
-        let Some(g) = p.clear_gdi else {
+        let Some(g) = self.params.clear_gdi else {
             return Ok(None);
         };
         for (j, c) in candidates.iter().enumerate() {
-            let one_object = p
-                .push_two_objects
-                .is_none_or(|t| c.second_object_share.is_none_or(|s| s <= t));
             if c.gdi >= g
                 && c.fits_sides != Some(false)
-                && one_object
-                && !(p.pull_border_cut && border_cut(frame, c, p.pull_border_within_m)?)
+                && !self.closes_on_two(c)
+                && !self.cut_by_border(frame, c)?
             {
                 return Ok(Some(j));
             }
         }
         Ok(None)
+    }
+
+    /// Whether the rule pulls `c`'s object into view first (`pull_border_cut`): centred within
+    /// `pull_border_within_m` of the image border on an object the border cuts.
+    fn cut_by_border(&self, frame: &RgbdFrame, c: &GraspCandidate) -> Result<bool> {
+        Ok(self.params.pull_border_cut && border_cut(frame, c, self.params.pull_border_within_m)?)
+    }
+
+    /// Whether `c`'s plates would close on a second object over the rule's threshold
+    /// (`push_two_objects`).
+    fn closes_on_two(&self, c: &GraspCandidate) -> bool {
+        matches!(
+            (self.params.push_two_objects, c.second_object_share),
+            (Some(t), Some(share)) if share > t
+        )
     }
 
     /// The robot cell, when decisions are turned into robot motion.
@@ -703,10 +714,9 @@ impl Picker {
         let mut grasp_instead = 0;
         if let Choice::Grasp(i) = choice
             && self.params.disperse
-            && self.params.pull_border_cut
             && self.idle_pushes == 0
             && self.consecutive_pushes < MAX_BORDER_PULLS
-            && border_cut(frame, &candidates[i], self.params.pull_border_within_m)?
+            && self.cut_by_border(frame, &candidates[i])?
         {
             (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::BorderCut, i);
         }
@@ -714,11 +724,7 @@ impl Picker {
         if let Choice::Grasp(i) = choice
             && self.params.disperse
             && self.consecutive_pushes == 0
-            && let (Some(t), Some(share)) = (
-                self.params.push_two_objects,
-                candidates[i].second_object_share,
-            )
-            && share > t
+            && self.closes_on_two(&candidates[i])
         {
             (choice, reason, grasp_instead) = (Choice::Push(Some(i)), Reason::TwoObjects, i);
         }
