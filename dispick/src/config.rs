@@ -1,5 +1,5 @@
-//! Parameter files: the `[gdi]`, `[policy]`, `[push]` and `[singulate]` tables that override a
-//! variant's parameters (`dispick plan --config params.toml`, `experiment --config`, the Python
+//! Parameter files: the `[gdi]`, `[policy]`, `[push]`, `[singulate]` and `[kmodel]` tables that
+//! override a variant's parameters (`dispick plan --config params.toml`, `experiment --config`, the Python
 //! package's `Picker(config=...)`), and the documented bounds of their values.
 //!
 //! ```
@@ -13,6 +13,7 @@
 //! ```
 
 use crate::grasp::{GdiParams, GdiPlanner, KPolicy};
+use crate::kestimate::{KEstimator, KModel};
 use crate::push::{FreestPointPush, PushParams};
 use crate::{Picker, PolicyParams, Variant};
 
@@ -59,6 +60,7 @@ fn preset_params(v: Variant) -> PickerParams {
         policy,
         push: PushParams::default(),
         singulate: crate::push::SingulateParams::default(),
+        kmodel: KModel::default(),
     }
 }
 
@@ -76,10 +78,15 @@ pub struct PickerParams {
     pub push: PushParams,
     /// The singulating push (Disperse+Grasp+).
     pub singulate: crate::push::SingulateParams,
+    /// The object-count regression that sets k (Grasp-optim-adaptive, Disperse+Grasp and
+    /// Disperse+Grasp+; the fixed-k variants ignore it): [`KModel::default`], or a model of
+    /// your own objects and camera fitted by `dispick fit-k`, whose `kmodel.json` holds the
+    /// same keys (`b0`, `b1`, `b2`, `k_max`).
+    pub kmodel: KModel,
 }
 
 /// Partial overrides of a preset's parameters: the tables of a parameter file (`[gdi]`,
-/// `[policy]`, `[push]`, `[singulate]`), each holding only the keys it changes.
+/// `[policy]`, `[push]`, `[singulate]`, `[kmodel]`), each holding only the keys it changes.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Overrides {
     /// Keys of [`GdiParams`].
@@ -94,10 +101,13 @@ pub struct Overrides {
     /// Keys of [`crate::push::SingulateParams`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub singulate: Option<toml::Table>,
+    /// Keys of [`KModel`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kmodel: Option<toml::Table>,
 }
 
 /// The table names an [`Overrides`] document may hold.
-const TABLES: [&str; 4] = ["gdi", "policy", "push", "singulate"];
+const TABLES: [&str; 5] = ["gdi", "policy", "push", "singulate", "kmodel"];
 
 impl Overrides {
     /// The tables of a parameter file's text. Errors (one line, the caller adds the file): not
@@ -112,7 +122,7 @@ impl Overrides {
     pub fn from_table(doc: &toml::Table) -> Result<Self, String> {
         if let Some(k) = doc.keys().find(|k| !TABLES.contains(&k.as_str())) {
             return Err(format!(
-                "unknown table [{k}] (expected [gdi], [policy], [push], [singulate])"
+                "unknown table [{k}] (expected [gdi], [policy], [push], [singulate], [kmodel])"
             ));
         }
         let table = |name: &str| -> Result<Option<toml::Table>, String> {
@@ -127,6 +137,7 @@ impl Overrides {
             policy: table("policy")?,
             push: table("push")?,
             singulate: table("singulate")?,
+            kmodel: table("kmodel")?,
         })
     }
 
@@ -171,6 +182,9 @@ pub struct PickerConfig {
     /// Keys of [`crate::push::SingulateParams`] that differ from the preset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub singulate: Option<toml::Table>,
+    /// Keys of [`KModel`] that differ from the preset's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kmodel: Option<toml::Table>,
 }
 
 impl PickerConfig {
@@ -182,6 +196,7 @@ impl PickerConfig {
             policy: None,
             push: None,
             singulate: None,
+            kmodel: None,
         }
     }
 
@@ -198,6 +213,7 @@ impl PickerConfig {
             policy: o.policy.clone(),
             push: o.push.clone(),
             singulate: o.singulate.clone(),
+            kmodel: o.kmodel.clone(),
         }
     }
 
@@ -213,12 +229,18 @@ impl PickerConfig {
         check_params(&gdi, &policy, &push).map_err(|e| e.to_string())?;
         let singulate: crate::push::SingulateParams =
             override_params(&p0.singulate, value(&self.singulate).as_ref(), "singulate")?;
+        let kmodel: KModel = override_params(&p0.kmodel, value(&self.kmodel).as_ref(), "kmodel")?;
+        kmodel
+            .validate()
+            .map_err(|e| e.within("kmodel").to_string())?;
+        at_most("kmodel.k_max", kmodel.k_max, MAX_K).map_err(|e| e.to_string())?;
         Ok(PickerParams {
             variant: self.variant,
             gdi,
             policy,
             push,
             singulate,
+            kmodel,
         })
     }
 
@@ -234,14 +256,16 @@ impl PickerConfig {
             .push_planner(pusher)
             .policy(p.policy);
         let b = match p.variant {
-            Variant::Baseline | Variant::GraspOptim => {
-                b.estimator(crate::kestimate::KEstimator::naive(10))
+            Variant::Baseline | Variant::GraspOptim => b.estimator(KEstimator::naive(10)),
+            Variant::GraspOptimAdaptive | Variant::DisperseGrasp => {
+                b.estimator(KEstimator::regression(p.kmodel))
             }
-            Variant::GraspOptimAdaptive | Variant::DisperseGrasp => b,
-            Variant::DisperseGraspPlus => b.push_planner(
-                crate::push::SingulatingPush::new(p.singulate)
-                    .map_err(|e| format!("[singulate]: {e}"))?,
-            ),
+            Variant::DisperseGraspPlus => {
+                b.estimator(KEstimator::regression(p.kmodel)).push_planner(
+                    crate::push::SingulatingPush::new(p.singulate)
+                        .map_err(|e| format!("[singulate]: {e}"))?,
+                )
+            }
         };
         b.build().map_err(|e| format!("[policy]: {e}"))
     }

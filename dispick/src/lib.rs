@@ -32,8 +32,8 @@
 //! # Ok::<(), dispick::core::Error>(())
 //! ```
 //!
-//! [`config`] reads the parameter files (`[gdi]`, `[policy]`, `[push]`, `[singulate]`) that
-//! override a variant, and [`document`] is the JSON decision document of `dispick plan --json`
+//! [`config`] reads the parameter files (`[gdi]`, `[policy]`, `[push]`, `[singulate]`,
+//! `[kmodel]`) that override a variant, and [`document`] is the JSON decision document of `dispick plan --json`
 //! (shared by the CLI and the Python package).
 //!
 //! Feature `parallel` (off by default): the clutter map's rows run on rayon's thread pool

@@ -36,8 +36,8 @@ enum Pending {
 /// ``Picker(variant="disperse-grasp", seed=0, config=None)``: ``variant`` is one of
 /// ``baseline``, ``grasp-optim``, ``grasp-optim-adaptive``, ``disperse-grasp``,
 /// ``disperse-grasp-plus``; ``config`` overrides its parameters with the ``[gdi]``,
-/// ``[policy]``, ``[push]`` and ``[singulate]`` tables of ``dispick plan --config`` (a dict of
-/// dicts, or the path of a TOML file). The same seed gives the same decisions.
+/// ``[policy]``, ``[push]``, ``[singulate]`` and ``[kmodel]`` tables of ``dispick plan
+/// --config`` (a dict of dicts, or the path of a TOML file). The same seed gives the same decisions.
 #[pyclass(module = "dispick")]
 pub struct Picker {
     inner: dispick::Picker,

@@ -118,6 +118,9 @@ def test_wrong_config(tmp_path):
         dispick.Picker(config={"policy": {"t_global": -1.0}})
     with pytest.raises(ValueError, match=r"\[policy\]"):
         dispick.Picker(config={"policy": {"top_n": "three"}})
+    with pytest.raises(ValueError, match="kmodel.k_max"):
+        dispick.Picker(variant="grasp-optim-adaptive", config={"kmodel": {"k_max": 0}})
+    dispick.Picker(variant="grasp-optim-adaptive", config={"kmodel": {"b0": -6.0}})
     f = tmp_path / "params.toml"
     f.write_text("[gdi\nhct_m = 1")
     with pytest.raises(ValueError, match="params.toml: not TOML"):
