@@ -61,4 +61,4 @@ pub use picker::{
     mix_seed,
 };
 pub use policy::{Choice, PolicyParams, Reason, RuleInput, choose, choose_with};
-pub use robot::{CameraMount, RobotCell, RobotPlan};
+pub use robot::{CameraMount, PickTimer, RobotCell, RobotPlan};

@@ -160,6 +160,7 @@ pub struct Picker {
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
+    timer: Option<Box<dyn crate::robot::PickTimer>>,
     fill_holes: bool,
     topdown: Option<TopDownParams>,
     /// The last frame was planned on a top-down view (a tilted camera): with the `parallel`
@@ -216,6 +217,7 @@ pub struct PickerBuilder {
     auto_workspace: Option<WorkspaceDetectParams>,
     plausibility: Option<PlausibilityParams>,
     robot: Option<crate::robot::RobotCell>,
+    timer: Option<Box<dyn crate::robot::PickTimer>>,
     fill_holes: bool,
     topdown: Option<TopDownParams>,
     seed: u64,
@@ -279,6 +281,13 @@ impl PickerBuilder {
         self
     }
 
+    /// Times picks with this model, for a rule that weighs robot time
+    /// ([`PolicyParams::quick_margin_s`]; without that option the timer is never asked).
+    pub fn pick_timer(mut self, timer: impl crate::robot::PickTimer + 'static) -> Self {
+        self.timer = Some(Box::new(timer));
+        self
+    }
+
     /// Compute the clutter map on a colour image whose depth holes are filled from the nearest
     /// pixel with depth ([`dispick_core::fill_colour_holes`]); default off. Only the clutter
     /// side: grasps and pushes keep missing depth as unknown.
@@ -337,6 +346,7 @@ impl PickerBuilder {
             auto_workspace: self.auto_workspace,
             plausibility: self.plausibility,
             robot: self.robot,
+            timer: self.timer,
             fill_holes: self.fill_holes,
             topdown: self.topdown,
             last_on_view: false,
@@ -384,6 +394,7 @@ impl Picker {
             auto_workspace: None,
             plausibility: Some(PlausibilityParams::default()),
             robot: None,
+            timer: None,
             fill_holes: false,
             topdown: Some(TopDownParams::default()),
             seed: 0,
@@ -515,6 +526,11 @@ impl Picker {
     /// Sets or removes the robot cell (see [`PickerBuilder::robot`]).
     pub fn set_robot(&mut self, cell: Option<crate::robot::RobotCell>) {
         self.robot = cell;
+    }
+
+    /// Sets or removes the pick timer (see [`PickerBuilder::pick_timer`]).
+    pub fn set_pick_timer(&mut self, timer: Option<Box<dyn crate::robot::PickTimer>>) {
+        self.timer = timer;
     }
 
     /// Turns colour hole filling for the clutter map on or off (see
@@ -696,6 +712,23 @@ impl Picker {
         };
 
         let gdi: Vec<f64> = candidates[..n_local].iter().map(|c| c.gdi).collect();
+        // Robot time of the top N, in the real camera's frame (a top-down view's candidates
+        // mapped back), for the quick choice.
+        let pick_s: Vec<f64> = match (&self.timer, self.params.quick_margin_s) {
+            (Some(timer), Some(_)) => candidates[..n_local]
+                .iter()
+                .map(|c| {
+                    let real = match &view {
+                        Some(v) => v.map_grasp(c, &real_k).ok().map(|m| m.0),
+                        None => Some(c.clone()),
+                    };
+                    real.and_then(|c| timer.pick_seconds(&c, &real_k))
+                        .filter(|t| t.is_finite())
+                        .unwrap_or(f64::NAN)
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
         let (mut choice, mut reason) = choose_with(
             &self.params,
             &RuleInput {
@@ -708,6 +741,7 @@ impl Picker {
                 consecutive_failures: self.consecutive_failures,
                 idle_pushes: self.idle_pushes,
                 consecutive_pushes: self.consecutive_pushes,
+                pick_s: &pick_s,
             },
         );
         // An object the image border cuts is pulled into view before it is grasped.

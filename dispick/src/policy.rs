@@ -94,6 +94,14 @@ pub struct PolicyParams {
     /// session 22). False = the paper's rule, which looks at the top N only.
     #[serde(default)]
     pub free_grasp_before_push: bool,
+    /// With `clear_gdi` and a pick timer ([`crate::PickerBuilder::pick_timer`]): when the
+    /// rule grasps a candidate whose footprints are free (GDI ≥ `clear_gdi`), another such
+    /// candidate among the top N that the robot picks at least this many seconds sooner is
+    /// grasped instead (the quickest of them; repeats of a failed grasp never). Among grasps
+    /// the screen finds equally free, the one nearer the arm's path costs less robot time.
+    /// `None` = off (the paper's rule, which knows nothing of the robot).
+    #[serde(default)]
+    pub quick_margin_s: Option<f64>,
 }
 
 fn default_pull_border_within() -> f64 {
@@ -119,6 +127,7 @@ impl Default for PolicyParams {
             pull_border_within_m: default_pull_border_within(),
             push_two_objects: None,
             free_grasp_before_push: false,
+            quick_margin_s: None,
         }
     }
 }
@@ -198,6 +207,14 @@ impl PolicyParams {
             return Err(ParamError::new(
                 "push_two_objects",
                 format!("must be a share in [0, 1], got {t}"),
+            ));
+        }
+        if let Some(m) = self.quick_margin_s
+            && !(m.is_finite() && m >= 0.0)
+        {
+            return Err(ParamError::new(
+                "quick_margin_s",
+                format!("must be finite and not negative, got {m} s"),
             ));
         }
         if let Some(g) = self.clear_gdi
@@ -289,6 +306,9 @@ pub struct RuleInput<'a> {
     pub idle_pushes: usize,
     /// Consecutive pushes (whatever they moved).
     pub consecutive_pushes: usize,
+    /// Robot seconds to pick each of the same candidates as `gdi` (NaN: unknown; empty: no
+    /// pick timer; read only with `quick_margin_s`).
+    pub pick_s: &'a [f64],
 }
 
 /// The paper's rule, with the optional refinements of [`PolicyParams`] (all off by default).
@@ -314,12 +334,46 @@ pub fn choose(
             consecutive_failures,
             idle_pushes: 0,
             consecutive_pushes: 0,
+            pick_s: &[],
         },
     )
 }
 
 /// [`choose`] with everything the refinements need.
 pub fn choose_with(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
+    match rule(p, x) {
+        (
+            Choice::Grasp(i),
+            r @ (Reason::GraspOnly | Reason::SparseScene | Reason::LocallyClear),
+        ) => (Choice::Grasp(quicker(p, x, i)), r),
+        other => other,
+    }
+}
+
+/// With `quick_margin_s`: the candidate to grasp instead of `i`, a free one among the top N
+/// picked at least the margin sooner (the quickest), else `i`.
+fn quicker(p: &PolicyParams, x: &RuleInput<'_>, i: usize) -> usize {
+    let (Some(margin), Some(g)) = (p.quick_margin_s, p.clear_gdi) else {
+        return i;
+    };
+    let n = p
+        .top_n
+        .min(x.n_candidates)
+        .min(x.gdi.len())
+        .min(x.pick_s.len());
+    let free =
+        |j: usize| j < n && j >= x.leading_repeats && x.gdi[j] >= g && x.pick_s[j].is_finite();
+    if !free(i) {
+        return i;
+    }
+    (0..n)
+        .filter(|&j| free(j) && x.pick_s[i] - x.pick_s[j] >= margin)
+        .min_by(|&a, &b| x.pick_s[a].total_cmp(&x.pick_s[b]).then(a.cmp(&b)))
+        .unwrap_or(i)
+}
+
+/// The rule before the quick choice.
+fn rule(p: &PolicyParams, x: &RuleInput<'_>) -> (Choice, Reason) {
     if !x.has_objects {
         return (Choice::Done, Reason::Empty);
     }
@@ -561,6 +615,140 @@ mod tests {
         assert_eq!(
             choose(&g, true, 0, 9.0, &[], 0),
             (Choice::Done, Reason::NoCandidateNoPush)
+        );
+    }
+
+    #[test]
+    fn the_quick_choice_takes_a_free_candidate_picked_sooner_by_the_margin() {
+        let q = PolicyParams {
+            clear_gdi: Some(99.0),
+            quick_margin_s: Some(0.3),
+            ..PolicyParams::grasp_only()
+        };
+        let x = RuleInput {
+            has_objects: true,
+            n_candidates: 5,
+            global: 9.0,
+            local: &[1.0, 1.0, 1.0],
+            gdi: &[100.0, 99.5, 100.0],
+            pick_s: &[9.4, 9.2, 9.0],
+            ..Default::default()
+        };
+        // 0.4 s sooner: candidate 2, the quickest of those past the margin.
+        assert_eq!(choose_with(&q, &x), (Choice::Grasp(2), Reason::GraspOnly));
+        // Only 0.2 s sooner at best: the rule's own choice.
+        let close = RuleInput {
+            pick_s: &[9.4, 9.2, 9.2],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &close),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        // Margin 0: the quickest free one.
+        let any = PolicyParams {
+            quick_margin_s: Some(0.0),
+            ..q
+        };
+        assert_eq!(
+            choose_with(&any, &close),
+            (Choice::Grasp(1), Reason::GraspOnly)
+        );
+        // A blocked footprint is never the quicker grasp, nor replaced by one.
+        let blocked = RuleInput {
+            gdi: &[100.0, 99.5, 90.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &blocked),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        let first_blocked = RuleInput {
+            gdi: &[90.0, 99.5, 100.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &first_blocked),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        // Unknown times and the fourth candidate are not looked at.
+        let unknown = RuleInput {
+            pick_s: &[9.4, f64::NAN, f64::NAN, 1.0],
+            gdi: &[100.0, 100.0, 100.0, 100.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &unknown),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        // No timer (no times), no clear_gdi, or the option off: the rule's choice.
+        let untimed = RuleInput { pick_s: &[], ..x };
+        assert_eq!(
+            choose_with(&q, &untimed),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        for p in [
+            PolicyParams {
+                clear_gdi: None,
+                ..q
+            },
+            PolicyParams {
+                quick_margin_s: None,
+                ..q
+            },
+        ] {
+            assert_eq!(choose_with(&p, &x), (Choice::Grasp(0), Reason::GraspOnly));
+        }
+        // The improved rule: the quick choice among the locally clear ones, and a push stays a
+        // push.
+        let plus = PolicyParams {
+            quick_margin_s: Some(0.3),
+            ..PolicyParams::improved()
+        };
+        assert_eq!(
+            choose_with(&plus, &x),
+            (Choice::Grasp(2), Reason::LocallyClear)
+        );
+        let sparse = RuleInput { global: 1.0, ..x };
+        assert_eq!(
+            choose_with(&plus, &sparse),
+            (Choice::Grasp(2), Reason::SparseScene)
+        );
+        let all_blocked = RuleInput {
+            global: 1.0,
+            gdi: &[90.0, 90.0, 90.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&plus, &all_blocked),
+            (Choice::Push(Some(0)), Reason::SparseBlocked)
+        );
+        // A repeat of a failed grasp leading the ranking is never the quicker grasp.
+        let repeats = RuleInput {
+            leading_repeats: 1,
+            pick_s: &[9.4, 9.45, 8.0],
+            gdi: &[100.0, 100.0, 100.0],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &repeats),
+            (Choice::Grasp(0), Reason::GraspOnly)
+        );
+        assert!(
+            PolicyParams {
+                quick_margin_s: Some(-0.1),
+                ..q
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            PolicyParams {
+                quick_margin_s: Some(f64::NAN),
+                ..q
+            }
+            .validate()
+            .is_err()
         );
     }
 }

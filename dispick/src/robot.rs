@@ -19,6 +19,44 @@ use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuatern
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
+/// How long the robot takes to pick a grasp candidate: what a rule that weighs robot time asks
+/// ([`crate::PolicyParams::quick_margin_s`], given with [`crate::PickerBuilder::pick_timer`]).
+///
+/// dispick-robot's [`UrMotionModel`] is one: the full pick cycle (home, above, down, close,
+/// lift, drop, open, home) of its cell, with the camera at its home (capture) pose. The
+/// simulator's evaluation gives the picker its own cell's model.
+///
+/// ```
+/// use dispick::robot::PickTimer;
+/// use dispick::robot_kinematics::UrMotionModel;
+/// use dispick::core::{CameraIntrinsics, GraspCandidate, Pixel};
+///
+/// let model = UrMotionModel::ur10_tabletop().unwrap();
+/// let k = CameraIntrinsics::new(600.0, 600.0, 320.0, 240.0, 640, 480).unwrap();
+/// // Two grasps on the table 0.6 m below the camera at home: the image centre and a corner.
+/// let at = |u, v| GraspCandidate::new(&k, Pixel::new(u, v), 0.3, 0.06, 0.02, 0.6).unwrap();
+/// let centre = model.pick_seconds(&at(320.0, 240.0), &k).unwrap();
+/// let corner = model.pick_seconds(&at(600.0, 440.0), &k).unwrap();
+/// assert!(centre > 1.0 && corner > 1.0 && (centre - corner).abs() > 0.01);
+/// ```
+pub trait PickTimer: Send + Sync {
+    /// Seconds of the whole pick cycle for `candidate` (in the camera frame of `intrinsics`),
+    /// `None` when the robot cannot do it or the model does not know.
+    fn pick_seconds(
+        &self,
+        candidate: &GraspCandidate,
+        intrinsics: &CameraIntrinsics,
+    ) -> Option<f64>;
+}
+
+impl PickTimer for dispick_robot::UrMotionModel {
+    fn pick_seconds(&self, c: &GraspCandidate, k: &CameraIntrinsics) -> Option<f64> {
+        self.pick_cycle_for_candidate(c, k, &GraspPoseParams::default())
+            .ok()
+            .map(|t| t.total_s)
+    }
+}
+
 /// Where the camera is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CameraMount {

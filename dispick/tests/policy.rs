@@ -827,3 +827,82 @@ fn a_push_waits_while_a_grasp_further_down_needs_none() {
     .unwrap();
     assert_eq!(t.reason, Reason::TwoObjects);
 }
+
+/// Pick seconds growing with the candidate's image column, counting the calls.
+struct ByColumn(Arc<AtomicUsize>);
+
+impl dispick::PickTimer for ByColumn {
+    fn pick_seconds(&self, c: &GraspCandidate, _: &CameraIntrinsics) -> Option<f64> {
+        self.0.fetch_add(1, Ordering::SeqCst);
+        (c.center.u < 70.0).then_some(8.0 + 0.02 * c.center.u)
+    }
+}
+
+#[test]
+fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
+    let frame = boxes(&[
+        (20, 20, 35, 35),
+        (45, 20, 60, 35),
+        (20, 45, 35, 60),
+        (45, 45, 60, 60),
+    ]);
+    let calls = Arc::new(AtomicUsize::new(0));
+    let make = |p: PolicyParams, timed: bool| {
+        let b = Picker::builder()
+            .clutter_model(ConstClutter {
+                base: 2.0,
+                hot: None,
+            })
+            .grasp_planner(Scored(vec![
+                (Pixel::new(52.0, 27.0), 100.0, 0.0),
+                (Pixel::new(52.0, 52.0), 100.0, 0.0),
+                (Pixel::new(27.0, 52.0), 99.5, 0.0),
+                (Pixel::new(27.0, 27.0), 100.0, 0.0),
+            ]))
+            .policy(p);
+        let b = if timed {
+            b.pick_timer(ByColumn(calls.clone()))
+        } else {
+            b
+        };
+        b.build().unwrap()
+    };
+    // Column 52 → 9.04 s, column 27 → 8.54 s: the third candidate (free, 0.5 s sooner), not
+    // the fourth (outside the top three).
+    let quick = PolicyParams {
+        clear_gdi: Some(99.0),
+        quick_margin_s: Some(0.3),
+        ..PolicyParams::grasp_only()
+    };
+    let (d, t) = make(quick, true).decide_traced(&frame).unwrap();
+    assert_eq!((t.reason, t.chosen), (Reason::GraspOnly, Some(2)));
+    assert!(
+        matches!(&d, Decision::Grasp(c) if c.center == Pixel::new(27.0, 52.0)),
+        "{d:?}"
+    );
+    assert_eq!(calls.load(Ordering::SeqCst), 3);
+    // A margin above the gain, no timer, or the option off: the best-ranked candidate, and
+    // the timer is not asked without the option.
+    let wide = PolicyParams {
+        quick_margin_s: Some(0.6),
+        ..quick
+    };
+    for (p, timed) in [
+        (wide, true),
+        (quick, false),
+        (
+            PolicyParams {
+                quick_margin_s: None,
+                ..quick
+            },
+            true,
+        ),
+    ] {
+        let before = calls.load(Ordering::SeqCst);
+        let (_, t) = make(p, timed).decide_traced(&frame).unwrap();
+        assert_eq!(t.chosen, Some(0), "{p:?}");
+        if p.quick_margin_s.is_none() {
+            assert_eq!(calls.load(Ordering::SeqCst), before);
+        }
+    }
+}

@@ -119,6 +119,20 @@ pub struct StepView<'a> {
     pub record: &'a TrialRecord,
 }
 
+/// The robot time the simulator charges for a pick ([`Simulation::planned_pick_seconds`]), as
+/// a picker's pick timer: the candidates are in the simulated camera's frame.
+struct SimPickTimer {
+    gripper: dispick_sim::Gripper,
+    camera: dispick_sim::Camera,
+}
+
+impl dispick::PickTimer for SimPickTimer {
+    fn pick_seconds(&self, c: &GraspCandidate, _: &dispick::core::CameraIntrinsics) -> Option<f64> {
+        let cmd = dispick_sim::GraspCommand::from_candidate(c);
+        self.gripper.planned_pick_seconds(&self.camera, &cmd).ok()
+    }
+}
+
 /// The [`Picker`] behind a policy, when it is one: the loop then logs the picker's trace
 /// (clutter scores, A, k, planning time, reason) and tells it the true object count (for the
 /// `Exact` estimator of the k ablation). Any other [`Policy`] is run through `decide` and
@@ -207,6 +221,11 @@ fn try_heap<P: Policy + 'static>(
         .map_err(|e| format!("heap {}: pile generation: {e}", labels.heap))?;
     if let Some(p) = as_picker(policy) {
         p.reset();
+        // A rule that weighs robot time asks the simulated cell's own time model.
+        p.set_pick_timer(Some(Box::new(SimPickTimer {
+            gripper: sim.gripper().clone(),
+            camera: sim.camera().clone(),
+        })));
     }
     let n0 = sim.objects_left();
     let cap = match setup.protocol {

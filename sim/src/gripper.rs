@@ -648,6 +648,45 @@ impl Gripper {
         Ok(scene.remove_lost())
     }
 
+    /// Where a grasp command goes in the world: the point on the surface, the closing axis's yaw
+    /// about world z and the height the descent aims for (the grasp depth below the surface,
+    /// never closer to the table than the clearance).
+    fn grasp_target(&self, camera: &Camera, cmd: &GraspCommand) -> Result<(Point3<f64>, f64, f64)> {
+        let p = &self.params;
+        let pw = camera.camera_to_world(&cmd.point_camera_m);
+        let axis_w = camera.camera_dir_to_world(&Vector3::new(
+            cmd.angle_rad.cos(),
+            cmd.angle_rad.sin(),
+            0.0,
+        ));
+        if axis_w.xy().norm() < 1e-6 {
+            return Err(SimError::InvalidAction(
+                "closing axis is vertical in the world".into(),
+            ));
+        }
+        let depth = cmd
+            .grasp_depth_m
+            .unwrap_or(p.grasp_depth_m)
+            .clamp(0.0, p.finger_length_m);
+        let target_z = (pw.z - depth).max(p.table_clearance_m);
+        Ok((pw, axis_w.y.atan2(axis_w.x), target_z))
+    }
+
+    /// The robot seconds [`Gripper::execute_grasp`] would charge for `cmd` if the descent
+    /// reached its target height: the time model's pick cycle, computed without touching a
+    /// scene (a rule that weighs time asks this before it chooses). Errors: a non-finite
+    /// command, a vertical closing axis, an unreachable pose.
+    pub fn planned_pick_seconds(&self, camera: &Camera, cmd: &GraspCommand) -> Result<f64> {
+        if !(cmd.point_camera_m.iter().all(|v| v.is_finite()) && cmd.angle_rad.is_finite()) {
+            return Err(SimError::InvalidAction(
+                "grasp command must be finite".into(),
+            ));
+        }
+        let (pw, yaw, target_z) = self.grasp_target(camera, cmd)?;
+        self.time_model
+            .pick_seconds(&Point3::new(pw.x, pw.y, target_z), yaw)
+    }
+
     /// Execute a grasp given in the camera frame: open, move above the point, turn to the angle,
     /// force-guarded descent, close until both fingers stall, lift, hold; lifted objects are
     /// removed from the scene.
@@ -675,7 +714,7 @@ impl Gripper {
                 cmd.opening_m
             )));
         }
-        let pw = camera.camera_to_world(&cmd.point_camera_m);
+        let (pw, yaw, target_z) = self.grasp_target(camera, cmd)?;
         let th = scene.params().table_half_m;
         if pw.x.abs() > th || pw.y.abs() > th {
             return Err(SimError::InvalidAction(format!(
@@ -683,26 +722,10 @@ impl Gripper {
                 pw.x, pw.y
             )));
         }
-        let axis_w = camera.camera_dir_to_world(&Vector3::new(
-            cmd.angle_rad.cos(),
-            cmd.angle_rad.sin(),
-            0.0,
-        ));
-        if axis_w.xy().norm() < 1e-6 {
-            return Err(SimError::InvalidAction(
-                "closing axis is vertical in the world".into(),
-            ));
-        }
-        let yaw = axis_w.y.atan2(axis_w.x);
         let rot = yaw_rot(yaw);
         let t0 = scene.time_s();
         let half_gap =
             ((cmd.opening_m + p.opening_margin_m) / 2.0).clamp(0.0, p.max_opening_m / 2.0);
-        let depth = cmd
-            .grasp_depth_m
-            .unwrap_or(p.grasp_depth_m)
-            .clamp(0.0, p.finger_length_m);
-        let target_z = (pw.z - depth).max(p.table_clearance_m);
         let footprint = p.max_opening_m / 2.0 + p.finger_thickness_m + 0.02;
         let start_z =
             (pw.z + p.approach_clearance_m).max(self.top_near(scene, pw.x, pw.y, footprint) + 0.01);

@@ -136,6 +136,20 @@ impl Simulation {
         self.grasp_command(&GraspCommand::from_candidate(candidate))
     }
 
+    /// The robot seconds a grasp of `candidate` would be charged if its descent reached the
+    /// target ([`Gripper::planned_pick_seconds`]); nothing moves.
+    pub fn planned_pick_seconds(&self, candidate: &GraspCandidate) -> Result<f64> {
+        self.gripper.planned_pick_seconds(
+            self.renderer.camera(),
+            &GraspCommand::from_candidate(candidate),
+        )
+    }
+
+    /// The gripper (its parameters and robot time model).
+    pub fn gripper(&self) -> &Gripper {
+        &self.gripper
+    }
+
     /// Execute a grasp command.
     pub fn grasp_command(&mut self, cmd: &GraspCommand) -> Result<GraspOutcome> {
         let camera = self.renderer.camera().clone();

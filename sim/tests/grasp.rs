@@ -62,7 +62,28 @@ fn empty_grasp_fails_cleanly() {
         opening_m: 0.08,
         grasp_depth_m: None,
     };
+    let planned = gripper.planned_pick_seconds(&camera, &cmd).unwrap();
     let out = gripper.execute_grasp(&mut scene, &camera, &cmd).unwrap();
+    // Nothing stopped the descent: the time charged is the time planned.
+    assert!(
+        (out.robot_seconds - planned).abs() < 1e-3,
+        "{} against {planned}",
+        out.robot_seconds
+    );
+    let far = dispick_sim::GraspCommand {
+        point_camera_m: camera.world_to_camera(&Point3::new(0.05, -0.22, 0.0)),
+        ..cmd
+    };
+    let t_far = gripper.planned_pick_seconds(&camera, &far).unwrap();
+    assert!(
+        t_far.is_finite() && (t_far - planned).abs() > 0.05,
+        "{t_far} vs {planned}"
+    );
+    let nan = dispick_sim::GraspCommand {
+        angle_rad: f64::NAN,
+        ..cmd
+    };
+    assert!(gripper.planned_pick_seconds(&camera, &nan).is_err());
     assert!(!out.success);
     assert!(out.lifted.is_empty());
     assert!(
