@@ -727,7 +727,15 @@ impl Picker {
                         .unwrap_or(f64::NAN)
                 })
                 .collect(),
-            _ => Vec::new(),
+            (None, Some(_)) => {
+                warnings.push(Warning::new(
+                    "no_pick_timer",
+                    "policy.quick_margin_s is set but the picker has no pick timer \
+                     (PickerBuilder::pick_timer): the rule's own choice stands",
+                ));
+                Vec::new()
+            }
+            (_, None) => Vec::new(),
         };
         let (mut choice, mut reason) = choose_with(
             &self.params,

@@ -99,7 +99,11 @@ pub struct PolicyParams {
     /// candidate among the top N that the robot picks at least this many seconds sooner is
     /// grasped instead (the quickest of them; repeats of a failed grasp never). Among grasps
     /// the screen finds equally free, the one nearer the arm's path costs less robot time.
-    /// `None` = off (the paper's rule, which knows nothing of the robot).
+    /// Setting it without `clear_gdi` is an error; without a timer every decision's trace
+    /// warns (`no_pick_timer`) and the rule's choice stands. Off in every preset: in the
+    /// simulator picks got 0.23 s shorter and grasp success fell 0.75–1.85 points
+    /// (docs/EXPERIMENTS.md, session 23). `None` = off (the paper's rule, which knows nothing
+    /// of the robot).
     #[serde(default)]
     pub quick_margin_s: Option<f64>,
 }
@@ -215,6 +219,12 @@ impl PolicyParams {
             return Err(ParamError::new(
                 "quick_margin_s",
                 format!("must be finite and not negative, got {m} s"),
+            ));
+        }
+        if self.quick_margin_s.is_some() && self.clear_gdi.is_none() {
+            return Err(ParamError::new(
+                "quick_margin_s",
+                "needs clear_gdi: the quick choice is among candidates with free footprints",
             ));
         }
         if let Some(g) = self.clear_gdi
@@ -750,5 +760,13 @@ mod tests {
             .validate()
             .is_err()
         );
+        q.validate().unwrap();
+        let e = PolicyParams {
+            clear_gdi: None,
+            ..q
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("needs clear_gdi"), "{e}");
     }
 }

@@ -887,9 +887,16 @@ fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
         quick_margin_s: Some(0.6),
         ..quick
     };
+    // No timer: a warning, and the rule's choice.
+    let (_, t) = make(quick, false).decide_traced(&frame).unwrap();
+    assert_eq!(t.chosen, Some(0));
+    assert!(
+        t.warnings.iter().any(|w| w.code == "no_pick_timer"),
+        "{:?}",
+        t.warnings
+    );
     for (p, timed) in [
         (wide, true),
-        (quick, false),
         (
             PolicyParams {
                 quick_margin_s: None,
