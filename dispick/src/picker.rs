@@ -737,6 +737,14 @@ impl Picker {
             }
             (_, None) => Vec::new(),
         };
+        let points_m: Vec<[f64; 3]> = if pick_s.is_empty() {
+            Vec::new()
+        } else {
+            candidates[..n_local]
+                .iter()
+                .map(|c| [c.point_camera_m.x, c.point_camera_m.y, c.point_camera_m.z])
+                .collect()
+        };
         let (mut choice, mut reason) = choose_with(
             &self.params,
             &RuleInput {
@@ -750,6 +758,7 @@ impl Picker {
                 idle_pushes: self.idle_pushes,
                 consecutive_pushes: self.consecutive_pushes,
                 pick_s: &pick_s,
+                points_m: &points_m,
             },
         );
         // An object the image border cuts is pulled into view before it is grasped.

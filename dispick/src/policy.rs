@@ -106,6 +106,17 @@ pub struct PolicyParams {
     /// of the robot).
     #[serde(default)]
     pub quick_margin_s: Option<f64>,
+    /// With `quick_margin_s`: the quicker candidate must lie at least this far from the rule's
+    /// choice (metres, camera frame) — another object, not the same one closed at another
+    /// angle: grasps on the same object differ in pick time mostly by the wrist's turn, and
+    /// there the ranking's choice of angle is worth more than the seconds (swaps without this
+    /// distance doubled the empty closes in the simulator, docs/EXPERIMENTS.md, session 23).
+    #[serde(default = "default_quick_apart")]
+    pub quick_apart_m: f64,
+}
+
+fn default_quick_apart() -> f64 {
+    0.05
 }
 
 fn default_pull_border_within() -> f64 {
@@ -132,6 +143,7 @@ impl Default for PolicyParams {
             push_two_objects: None,
             free_grasp_before_push: false,
             quick_margin_s: None,
+            quick_apart_m: default_quick_apart(),
         }
     }
 }
@@ -197,6 +209,7 @@ impl PolicyParams {
         }
         ParamError::check_non_negative("repeat_radius_m", self.repeat_radius_m)?;
         ParamError::check_non_negative("pull_border_within_m", self.pull_border_within_m)?;
+        ParamError::check_non_negative("quick_apart_m", self.quick_apart_m)?;
         if let Some(a) = self.repeat_angle_deg
             && !(a.is_finite() && (0.0..=90.0).contains(&a))
         {
@@ -319,6 +332,9 @@ pub struct RuleInput<'a> {
     /// Robot seconds to pick each of the same candidates as `gdi` (NaN: unknown; empty: no
     /// pick timer; read only with `quick_margin_s`).
     pub pick_s: &'a [f64],
+    /// Camera-frame grasp points of the same candidates, metres (read only with
+    /// `quick_margin_s`; a candidate without one is never the quicker grasp).
+    pub points_m: &'a [[f64; 3]],
 }
 
 /// The paper's rule, with the optional refinements of [`PolicyParams`] (all off by default).
@@ -345,6 +361,7 @@ pub fn choose(
             idle_pushes: 0,
             consecutive_pushes: 0,
             pick_s: &[],
+            points_m: &[],
         },
     )
 }
@@ -370,14 +387,20 @@ fn quicker(p: &PolicyParams, x: &RuleInput<'_>, i: usize) -> usize {
         .top_n
         .min(x.n_candidates)
         .min(x.gdi.len())
-        .min(x.pick_s.len());
+        .min(x.pick_s.len())
+        .min(x.points_m.len());
     let free =
         |j: usize| j < n && j >= x.leading_repeats && x.gdi[j] >= g && x.pick_s[j].is_finite();
     if !free(i) {
         return i;
     }
+    let apart = |j: usize| {
+        let (a, b) = (x.points_m[i], x.points_m[j]);
+        let d2: f64 = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum();
+        d2.sqrt() >= p.quick_apart_m
+    };
     (0..n)
-        .filter(|&j| free(j) && x.pick_s[i] - x.pick_s[j] >= margin)
+        .filter(|&j| free(j) && apart(j) && x.pick_s[i] - x.pick_s[j] >= margin)
         .min_by(|&a, &b| x.pick_s[a].total_cmp(&x.pick_s[b]).then(a.cmp(&b)))
         .unwrap_or(i)
 }
@@ -642,10 +665,43 @@ mod tests {
             local: &[1.0, 1.0, 1.0],
             gdi: &[100.0, 99.5, 100.0],
             pick_s: &[9.4, 9.2, 9.0],
+            points_m: &[
+                [0.0, 0.0, 0.6],
+                [0.1, 0.0, 0.6],
+                [0.0, 0.1, 0.6],
+                [0.1, 0.1, 0.6],
+            ],
             ..Default::default()
         };
         // 0.4 s sooner: candidate 2, the quickest of those past the margin.
         assert_eq!(choose_with(&q, &x), (Choice::Grasp(2), Reason::GraspOnly));
+        // The quicker grasp 3 cm from the chosen one (the same object at another angle): not
+        // taken; without the distance it is.
+        let near = RuleInput {
+            points_m: &[[0.0, 0.0, 0.6], [0.1, 0.0, 0.6], [0.03, 0.0, 0.6]],
+            pick_s: &[9.4, 9.05, 8.9],
+            ..x
+        };
+        assert_eq!(
+            choose_with(&q, &near),
+            (Choice::Grasp(1), Reason::GraspOnly)
+        );
+        let anywhere = PolicyParams {
+            quick_apart_m: 0.0,
+            ..q
+        };
+        assert_eq!(
+            choose_with(&anywhere, &near),
+            (Choice::Grasp(2), Reason::GraspOnly)
+        );
+        assert!(
+            PolicyParams {
+                quick_apart_m: -0.01,
+                ..q
+            }
+            .validate()
+            .is_err()
+        );
         // Only 0.2 s sooner at best: the rule's own choice.
         let close = RuleInput {
             pick_s: &[9.4, 9.2, 9.2],
