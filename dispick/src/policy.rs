@@ -101,9 +101,10 @@ pub struct PolicyParams {
     /// the screen finds equally free, the one nearer the arm's path costs less robot time.
     /// Setting it without `clear_gdi` is an error; without a timer every decision's trace
     /// warns (`no_pick_timer`) and the rule's choice stands. Off in every preset: in the
-    /// simulator picks got 0.23 s shorter and grasp success fell 0.75–1.85 points
-    /// (docs/EXPERIMENTS.md, session 23). `None` = off (the paper's rule, which knows nothing
-    /// of the robot).
+    /// simulator (margin 0.6 s) picks got 0.1–0.2 s shorter and Disperse+Grasp+'s grasp
+    /// success fell 0.4–2.2 points over four development seeds (pooled 96.81 → 95.74 %) for
+    /// one pick an hour more (docs/EXPERIMENTS.md, session 23). `None` = off (the paper's
+    /// rule, which knows nothing of the robot).
     #[serde(default)]
     pub quick_margin_s: Option<f64>,
     /// With `quick_margin_s`: the quicker candidate must lie at least this far from the rule's

@@ -22,7 +22,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// How long the robot takes to pick a grasp candidate: what a rule that weighs robot time asks
 /// ([`crate::PolicyParams::quick_margin_s`], given with [`crate::PickerBuilder::pick_timer`]).
 ///
-/// dispick-robot's [`UrMotionModel`] is one: the full pick cycle (home, above, down, close,
+/// dispick-robot's [`UrMotionModel`](dispick_robot::UrMotionModel) is one: the full pick cycle (home, above, down, close,
 /// lift, drop, open, home) of its cell, with the camera at its home (capture) pose. The
 /// simulator's evaluation gives the picker its own cell's model.
 ///
