@@ -733,15 +733,20 @@ impl GraspPlanner for Scored {
     }
 }
 
-#[test]
-fn a_push_waits_while_a_grasp_further_down_needs_none() {
-    // 1 px = 5 mm: four boxes inside the image; a sparse scene (global clutter 2 < 3).
-    let frame = boxes(&[
+/// 1 px = 5 mm: four boxes inside the image, 5 cm apart.
+fn four_boxes() -> RgbdFrame {
+    boxes(&[
         (20, 20, 35, 35),
         (45, 20, 60, 35),
         (20, 45, 35, 60),
         (45, 45, 60, 60),
-    ]);
+    ])
+}
+
+#[test]
+fn a_push_waits_while_a_grasp_further_down_needs_none() {
+    // A sparse scene (global clutter 2 < 3).
+    let frame = four_boxes();
     let p = PolicyParams {
         t_global: 3.0,
         t_local: 3.0,
@@ -840,12 +845,7 @@ impl dispick::PickTimer for ByColumn {
 
 #[test]
 fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
-    let frame = boxes(&[
-        (20, 20, 35, 35),
-        (45, 20, 60, 35),
-        (20, 45, 35, 60),
-        (45, 45, 60, 60),
-    ]);
+    let frame = four_boxes();
     let calls = Arc::new(AtomicUsize::new(0));
     let make = |p: PolicyParams, timed: bool| {
         let b = Picker::builder()
