@@ -713,20 +713,29 @@ impl Picker {
 
         let gdi: Vec<f64> = candidates[..n_local].iter().map(|c| c.gdi).collect();
         // Robot time of the top N, in the real camera's frame (a top-down view's candidates
-        // mapped back), for the quick choice.
+        // mapped back), for the quick choice; unknown (never the quicker grasp) for an object
+        // the image border cuts: the quicker picks lie toward the arm, where the border cuts
+        // objects, and such grasps failed a third of the time when the rule took them for time.
         let pick_s: Vec<f64> = match (&self.timer, self.params.quick_margin_s) {
-            (Some(timer), Some(_)) => candidates[..n_local]
-                .iter()
-                .map(|c| {
+            (Some(timer), Some(_)) => {
+                let mut t = Vec::with_capacity(n_local);
+                for c in &candidates[..n_local] {
+                    if border_cut(frame, c, f64::INFINITY)? {
+                        t.push(f64::NAN);
+                        continue;
+                    }
                     let real = match &view {
                         Some(v) => v.map_grasp(c, &real_k).ok().map(|m| m.0),
                         None => Some(c.clone()),
                     };
-                    real.and_then(|c| timer.pick_seconds(&c, &real_k))
-                        .filter(|t| t.is_finite())
-                        .unwrap_or(f64::NAN)
-                })
-                .collect(),
+                    t.push(
+                        real.and_then(|c| timer.pick_seconds(&c, &real_k))
+                            .filter(|t| t.is_finite())
+                            .unwrap_or(f64::NAN),
+                    );
+                }
+                t
+            }
             (None, Some(_)) => {
                 warnings.push(Warning::new(
                     "no_pick_timer",

@@ -887,6 +887,24 @@ fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
         quick_margin_s: Some(0.6),
         ..quick
     };
+    // A quicker candidate on an object the image border cuts is never taken: a box running
+    // off the left border (columns 0..12), the third candidate on it.
+    let cut = boxes(&[(0, 20, 12, 35), (45, 20, 60, 35), (45, 45, 60, 60)]);
+    let mut p = Picker::builder()
+        .clutter_model(ConstClutter {
+            base: 2.0,
+            hot: None,
+        })
+        .grasp_planner(Scored(vec![
+            (Pixel::new(52.0, 27.0), 100.0, 0.0),
+            (Pixel::new(52.0, 52.0), 100.0, 0.0),
+            (Pixel::new(6.0, 27.0), 100.0, 0.0),
+        ]))
+        .policy(quick)
+        .pick_timer(ByColumn(calls.clone()))
+        .build()
+        .unwrap();
+    assert_eq!(p.decide_traced(&cut).unwrap().1.chosen, Some(0));
     // No timer: a warning, and the rule's choice.
     let (_, t) = make(quick, false).decide_traced(&frame).unwrap();
     assert_eq!(t.chosen, Some(0));
