@@ -847,18 +847,19 @@ impl dispick::PickTimer for ByColumn {
 fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
     let frame = four_boxes();
     let calls = Arc::new(AtomicUsize::new(0));
-    let make = |p: PolicyParams, timed: bool| {
+    let ranked = vec![
+        (Pixel::new(52.0, 27.0), 100.0, 0.0),
+        (Pixel::new(52.0, 52.0), 100.0, 0.0),
+        (Pixel::new(27.0, 52.0), 99.5, 0.0),
+        (Pixel::new(27.0, 27.0), 100.0, 0.0),
+    ];
+    let make_with = |p: PolicyParams, timed: bool, cands: Vec<(Pixel, f64, f64)>| {
         let b = Picker::builder()
             .clutter_model(ConstClutter {
                 base: 2.0,
                 hot: None,
             })
-            .grasp_planner(Scored(vec![
-                (Pixel::new(52.0, 27.0), 100.0, 0.0),
-                (Pixel::new(52.0, 52.0), 100.0, 0.0),
-                (Pixel::new(27.0, 52.0), 99.5, 0.0),
-                (Pixel::new(27.0, 27.0), 100.0, 0.0),
-            ]))
+            .grasp_planner(Scored(cands))
             .policy(p);
         let b = if timed {
             b.pick_timer(ByColumn(calls.clone()))
@@ -867,6 +868,7 @@ fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
         };
         b.build().unwrap()
     };
+    let make = |p: PolicyParams, timed: bool| make_with(p, timed, ranked.clone());
     // Column 52 → 9.04 s, column 27 → 8.54 s: the third candidate (free, 0.5 s sooner), not
     // the fourth (outside the top three).
     let quick = PolicyParams {
@@ -881,30 +883,12 @@ fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
         "{d:?}"
     );
     assert_eq!(calls.load(Ordering::SeqCst), 3);
-    // A margin above the gain, no timer, or the option off: the best-ranked candidate, and
-    // the timer is not asked without the option.
-    let wide = PolicyParams {
-        quick_margin_s: Some(0.6),
-        ..quick
-    };
     // A quicker candidate on an object the image border cuts is never taken: a box running
     // off the left border (columns 0..12), the third candidate on it.
     let cut = boxes(&[(0, 20, 12, 35), (45, 20, 60, 35), (45, 45, 60, 60)]);
-    let mut p = Picker::builder()
-        .clutter_model(ConstClutter {
-            base: 2.0,
-            hot: None,
-        })
-        .grasp_planner(Scored(vec![
-            (Pixel::new(52.0, 27.0), 100.0, 0.0),
-            (Pixel::new(52.0, 52.0), 100.0, 0.0),
-            (Pixel::new(6.0, 27.0), 100.0, 0.0),
-        ]))
-        .policy(quick)
-        .pick_timer(ByColumn(calls.clone()))
-        .build()
-        .unwrap();
-    assert_eq!(p.decide_traced(&cut).unwrap().1.chosen, Some(0));
+    let on_cut = vec![ranked[0], ranked[1], (Pixel::new(6.0, 27.0), 100.0, 0.0)];
+    let (_, t) = make_with(quick, true, on_cut).decide_traced(&cut).unwrap();
+    assert_eq!(t.chosen, Some(0));
     // No timer: a warning, and the rule's choice.
     let (_, t) = make(quick, false).decide_traced(&frame).unwrap();
     assert_eq!(t.chosen, Some(0));
@@ -913,6 +897,12 @@ fn a_quick_margin_grasps_the_free_candidate_the_robot_reaches_sooner() {
         "{:?}",
         t.warnings
     );
+    // A margin above the gain, or the option off: the best-ranked candidate, and the timer is
+    // not asked without the option.
+    let wide = PolicyParams {
+        quick_margin_s: Some(0.6),
+        ..quick
+    };
     for (p, timed) in [
         (wide, true),
         (
